@@ -1,0 +1,1 @@
+"""quadlink ground station: high-level control, protocol, logging and the operator TUI."""
