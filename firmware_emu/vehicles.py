@@ -101,7 +101,9 @@ class VehicleParams:
         return replace(self, motor=motor)
 
 
-def plus_rotors(arm_m: float, spins: tuple[int, int, int, int] = (-1, 1, -1, 1)) -> tuple[Rotor, ...]:
+def plus_rotors(
+    arm_m: float, spins: tuple[int, int, int, int] = (-1, 1, -1, 1)
+) -> tuple[Rotor, ...]:
     """Plus layout of THESIS-NOTES §1: rotor 1 at +x, 2 at +y, 3 at −x, 4 at −y.
 
     With the default spins this gives exactly the thesis's moments (2.3):
@@ -209,7 +211,11 @@ def _horc_components(arm_m: float) -> tuple[MassElement, ...]:
         box = (arm_m, 0.02, 0.005) if dx else (0.02, arm_m, 0.005)
         elems.append(MassElement(f"arm {i + 1}", 0.015, (dx * arm_m / 2, dy * arm_m / 2, 0.0), box))
     used = sum(e.mass_kg for e in elems)
-    elems.append(MassElement("core (battery, APM, XBee, plates)", 0.520 - used, (0, 0, 0), (0.10, 0.10, 0.06)))
+    elems.append(
+        MassElement(
+            "core (battery, APM, XBee, plates)", 0.520 - used, (0, 0, 0), (0.10, 0.10, 0.06)
+        )
+    )
     return tuple(elems)
 
 
