@@ -1,0 +1,67 @@
+"""MCAP logging shared by the ground station and the emulator: topics, schemas, writer, reader.
+
+Schemas are JSON Schema ("jsonschema"), messages JSON; Foxglove's well-known schemas where one
+fits (foxglove.PoseInFrame, foxglove.Log), `quadlink.<Name>` otherwise. Topics are defined once
+in `topics.py`.
+"""
+
+from groundstation.mcaplog.payloads import (
+    hl_command,
+    hl_command_from_output,
+    log_message,
+    pose_in_frame,
+    quaternion_from_euler,
+    setpoint,
+    timestamp,
+    vehicle_state,
+)
+from groundstation.mcaplog.reader import (
+    ChannelSummary,
+    LoggedMessage,
+    LogSummary,
+    read_messages,
+    summary,
+)
+from groundstation.mcaplog.schemas import SCHEMAS, LogLevel, validation_errors
+from groundstation.mcaplog.topics import (
+    EVENTS_TOPIC,
+    GLOBAL_TOPICS,
+    SCENARIO_RESULT_TOPIC,
+    VEHICLE_STREAMS,
+    McapLogError,
+    UnknownTopicError,
+    VehicleTopics,
+    schema_for_topic,
+    vehicle_topic,
+)
+from groundstation.mcaplog.writer import LogWriter, encode_json
+
+__all__ = [
+    "EVENTS_TOPIC",
+    "GLOBAL_TOPICS",
+    "SCENARIO_RESULT_TOPIC",
+    "SCHEMAS",
+    "VEHICLE_STREAMS",
+    "ChannelSummary",
+    "LogLevel",
+    "LogSummary",
+    "LogWriter",
+    "LoggedMessage",
+    "McapLogError",
+    "UnknownTopicError",
+    "VehicleTopics",
+    "encode_json",
+    "hl_command",
+    "hl_command_from_output",
+    "log_message",
+    "pose_in_frame",
+    "quaternion_from_euler",
+    "read_messages",
+    "schema_for_topic",
+    "setpoint",
+    "summary",
+    "timestamp",
+    "validation_errors",
+    "vehicle_state",
+    "vehicle_topic",
+]

@@ -1,0 +1,162 @@
+"""Builders for message payloads (plain dicts matching schemas.py). Pure functions."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from groundstation.control.highlevel import HLOutput
+from groundstation.mcaplog.schemas import LogLevel
+from groundstation.protocol.messages import Setpoint
+
+Quaternion = tuple[float, float, float, float]  # (x, y, z, w)
+
+
+def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> Quaternion:
+    """Unit quaternion (x, y, z, w) of the Z-Y-X Euler rotation R = Rz(ψ) Ry(θ) Rx(φ)
+    (body → inertial, THESIS-NOTES §1), with w >= 0."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    w = cy * cp * cr + sy * sp * sr
+    x = cy * cp * sr - sy * sp * cr
+    y = cy * sp * cr + sy * cp * sr
+    z = sy * cp * cr - cy * sp * sr
+    if w < 0:
+        w, x, y, z = -w, -x, -y, -z
+    return (x, y, z, w)
+
+
+def timestamp(t_ns: int) -> dict[str, int]:
+    """Foxglove time {sec, nsec} from integer nanoseconds (must be >= 0)."""
+    if t_ns < 0:
+        raise ValueError(f"Foxglove timestamps are unsigned; got {t_ns} ns")
+    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    return {"sec": sec, "nsec": nsec}
+
+
+def _xyz(v: Sequence[float]) -> dict[str, float]:
+    if len(v) != 3:
+        raise ValueError(f"expected 3 components, got {len(v)}")
+    return {"x": float(v[0]), "y": float(v[1]), "z": float(v[2])}
+
+
+def pose_in_frame(
+    t_ns: int,
+    position: Sequence[float],
+    roll: float,
+    pitch: float,
+    yaw: float,
+    frame_id: str = "world",
+) -> dict[str, Any]:
+    """foxglove.PoseInFrame from an inertial position [m] and Z-Y-X Euler angles [rad]."""
+    qx, qy, qz, qw = quaternion_from_euler(roll, pitch, yaw)
+    return {
+        "timestamp": timestamp(t_ns),
+        "frame_id": frame_id,
+        "pose": {
+            "position": _xyz(position),
+            "orientation": {"x": qx, "y": qy, "z": qz, "w": qw},
+        },
+    }
+
+
+def log_message(
+    t_ns: int,
+    message: str,
+    level: LogLevel | int = LogLevel.INFO,
+    name: str = "quadlink",
+    file: str = "",
+    line: int = 0,
+) -> dict[str, Any]:
+    """foxglove.Log."""
+    return {
+        "timestamp": timestamp(t_ns),
+        "level": int(level),
+        "message": message,
+        "name": name,
+        "file": file,
+        "line": int(line),
+    }
+
+
+def vehicle_state(
+    t: float,
+    position: Sequence[float],
+    velocity: Sequence[float],
+    euler: Sequence[float],
+    body_rates: Sequence[float],
+    motor_speeds: Sequence[float],
+    coupled: bool | None = None,
+) -> dict[str, Any]:
+    """quadlink.VehicleState from SI values (euler = roll, pitch, yaw; rates = p, q, r)."""
+    out: dict[str, Any] = {
+        "t": float(t),
+        "position": _xyz(position),
+        "velocity": _xyz(velocity),
+        "euler": {"roll": float(euler[0]), "pitch": float(euler[1]), "yaw": float(euler[2])},
+        "body_rates": {"p": float(body_rates[0]), "q": float(body_rates[1]),
+                       "r": float(body_rates[2])},
+        "motor_speeds": [float(w) for w in motor_speeds],
+    }  # fmt: skip
+    if coupled is not None:
+        out["coupled"] = bool(coupled)
+    return out
+
+
+def setpoint(sp: Setpoint) -> dict[str, Any]:
+    """quadlink.Setpoint from the protocol's decoded message."""
+    return {
+        "roll": sp.roll,
+        "pitch": sp.pitch,
+        "yaw": sp.yaw,
+        "thrust_us": sp.thrust_us,
+        "yaw_mocap": sp.yaw_mocap,
+        "seq": sp.seq,
+    }
+
+
+def hl_command(
+    a_des: Sequence[float],
+    roll: float,
+    pitch: float,
+    yaw: float,
+    thrust_n: float,
+    thrust_us: float,
+    saturated: Mapping[str, bool],
+    position_setpoint: Sequence[float],
+    velocity_setpoint: Sequence[float] | None = None,
+) -> dict[str, Any]:
+    """quadlink.HLCommand (body frame). `saturated` has roll, pitch, thrust_low, thrust_high."""
+    out: dict[str, Any] = {
+        "a_des": _xyz(a_des),
+        "roll": float(roll),
+        "pitch": float(pitch),
+        "yaw": float(yaw),
+        "thrust_n": float(thrust_n),
+        "thrust_us": float(thrust_us),
+        "saturated": {k: bool(saturated[k]) for k in ("roll", "pitch", "thrust_low",
+                                                       "thrust_high")},
+        "position_setpoint": _xyz(position_setpoint),
+    }  # fmt: skip
+    if velocity_setpoint is not None:
+        out["velocity_setpoint"] = _xyz(velocity_setpoint)
+    return out
+
+
+def hl_command_from_output(out: HLOutput) -> dict[str, Any]:
+    """quadlink.HLCommand from the high-level controller's output."""
+    s = out.saturation
+    return hl_command(
+        a_des=out.a_des,
+        roll=out.roll,
+        pitch=out.pitch,
+        yaw=out.yaw_sp,
+        thrust_n=out.thrust_n,
+        thrust_us=out.thrust_us,
+        saturated={"roll": s.roll, "pitch": s.pitch, "thrust_low": s.thrust_low,
+                   "thrust_high": s.thrust_high},
+        position_setpoint=out.pos_sp,
+        velocity_setpoint=out.vel_sp,
+    )  # fmt: skip

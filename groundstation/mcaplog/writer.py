@@ -1,0 +1,224 @@
+"""MCAP log writer: a thin shell around `mcap.writer.Writer` (zstd chunks, JSON messages).
+
+Crash safety: the mcap writer buffers messages in an in-memory chunk and only writes a chunk
+when it exceeds `chunk_size` or on `finish()`, so a crash could lose the whole chunk. This
+writer ends the current chunk about once per `flush_interval_s` of wall clock: on every
+`write` (and on `maybe_flush()`, for shells that may go quiet) it reads the injected clock and,
+when the interval has elapsed, calls `mcap.writer.Writer.flush()` (mcap >= 1.6: "finishes the
+chunk in progress, writes everything buffered so far to the output stream and flushes the
+stream"; for older mcap the private `_Writer__finalize_chunk` is used instead) and optionally
+`os.fsync`. The file then ends on a record boundary and everything before it is readable with
+a streaming reader even though the summary and footer are missing (reader.py tolerates that).
+Cost: one chunk per second (plus its message index) instead of one per `chunk_size` bytes,
+which slightly lowers the compression ratio.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Any
+
+import numpy as np
+from mcap.writer import CompressionType, Writer
+
+from groundstation.mcaplog.payloads import log_message
+from groundstation.mcaplog.schemas import (
+    MESSAGE_ENCODING,
+    SCHEMA_ENCODING,
+    SCHEMAS,
+    LogLevel,
+    schema_bytes,
+    validation_errors,
+)
+from groundstation.mcaplog.topics import EVENTS_TOPIC, McapLogError, schema_for_topic
+
+DEFAULT_CHUNK_SIZE = 256 * 1024  # bytes of uncompressed records before a chunk is closed
+DEFAULT_FLUSH_INTERVAL_S = 1.0  # wall-clock seconds between forced chunk ends
+
+
+def _jsonable(obj: Any) -> Any:
+    """`json.dumps` default hook: numpy scalars/arrays and other sequences to plain JSON."""
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, set | frozenset):
+        return sorted(obj)
+    raise TypeError(f"cannot JSON-encode {type(obj).__name__}: convert it to numbers/lists")
+
+
+def _sanitize(obj: Any) -> Any:
+    """Replace non-finite floats (JSON has no NaN/inf) with None, recursively."""
+    if isinstance(obj, float | np.floating):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.ndarray):
+        return _sanitize(obj.tolist())
+    if isinstance(obj, Mapping):
+        return {k: _sanitize(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_sanitize(v) for v in obj]
+    return obj
+
+
+def encode_json(payload: Mapping[str, Any]) -> bytes:
+    """Compact JSON; numpy values converted; NaN/inf become null (JSON cannot carry them)."""
+    try:
+        text = json.dumps(payload, separators=(",", ":"), allow_nan=False, default=_jsonable)
+    except ValueError:  # a NaN or inf somewhere: take the slow path
+        text = json.dumps(_sanitize(payload), separators=(",", ":"), default=_jsonable)
+    return text.encode()
+
+
+class LogWriter:
+    """Writes quadlink topics to one MCAP file. Use as a context manager.
+
+    Schemas and channels are registered lazily on first use of a topic. `clock` (seconds,
+    monotonic) and `flush_interval_s` are injectable so tests can force a flush.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        profile: str = "quadlink",
+        chunk_size: int = DEFAULT_CHUNK_SIZE,
+        *,
+        flush_interval_s: float = DEFAULT_FLUSH_INTERVAL_S,
+        clock: Callable[[], float] = time.monotonic,
+        fsync: bool = False,
+        validate: bool = False,
+        metadata: Mapping[str, str] | None = None,
+    ) -> None:
+        self.path = Path(path)
+        self._clock = clock
+        self._flush_interval_s = flush_interval_s
+        self._fsync = fsync
+        self._validate = validate
+        self._file: IO[bytes] = open(self.path, "wb")  # noqa: SIM115 (closed in close())
+        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._writer.start(profile=profile, library="quadlink-mcaplog")
+        if metadata:
+            self._writer.add_metadata("quadlink", dict(metadata))
+        self._schema_ids: dict[str, int] = {}
+        self._channel_ids: dict[str, int] = {}
+        self._sequence: dict[int, int] = {}
+        self._last_flush = clock()
+        self._closed = False
+        self.flush_count = 0  # chunks ended by the flush timer (for tests and diagnostics)
+
+    # -- context manager ----------------------------------------------------------------------
+    def __enter__(self) -> LogWriter:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    # -- writing ------------------------------------------------------------------------------
+    def _channel(self, topic: str) -> int:
+        cid = self._channel_ids.get(topic)
+        if cid is not None:
+            return cid
+        schema_name = schema_for_topic(topic)  # raises UnknownTopicError
+        sid = self._schema_ids.get(schema_name)
+        if sid is None:
+            sid = self._writer.register_schema(
+                name=schema_name, encoding=SCHEMA_ENCODING, data=schema_bytes(schema_name)
+            )
+            self._schema_ids[schema_name] = sid
+        cid = self._writer.register_channel(
+            topic=topic, message_encoding=MESSAGE_ENCODING, schema_id=sid
+        )
+        self._channel_ids[topic] = cid
+        self._sequence[cid] = 0
+        return cid
+
+    def write(
+        self,
+        topic: str,
+        log_time_ns: int,
+        payload: Mapping[str, Any],
+        publish_time_ns: int | None = None,
+    ) -> None:
+        """Append one message. `log_time_ns` is the (simulation or wall) time in integer ns."""
+        if self._closed:
+            raise McapLogError(f"write to {topic!r} after the log {self.path} was closed")
+        if not isinstance(log_time_ns, int | np.integer) or log_time_ns < 0:
+            raise McapLogError(f"log_time_ns must be a non-negative int, got {log_time_ns!r}")
+        cid = self._channel(topic)
+        data = encode_json(payload)
+        if self._validate:
+            schema_name = schema_for_topic(topic)
+            errors = validation_errors(json.loads(data), SCHEMAS[schema_name])
+            if errors:
+                raise McapLogError(f"payload on {topic} violates {schema_name}: {errors}")
+        seq = self._sequence[cid] = self._sequence[cid] + 1
+        t = int(log_time_ns)
+        self._writer.add_message(
+            channel_id=cid,
+            log_time=t,
+            data=data,
+            publish_time=t if publish_time_ns is None else int(publish_time_ns),
+            sequence=seq,
+        )
+        self.maybe_flush()
+
+    def event(
+        self,
+        log_time_ns: int,
+        message: str,
+        level: LogLevel | int = LogLevel.INFO,
+        name: str = "quadlink",
+        file: str = "",
+        line: int = 0,
+    ) -> None:
+        """A foxglove.Log record on `/events`."""
+        self.write(EVENTS_TOPIC, log_time_ns, log_message(log_time_ns, message, level, name,
+                                                          file, line))  # fmt: skip
+
+    # -- flushing -----------------------------------------------------------------------------
+    def maybe_flush(self) -> bool:
+        """End the current chunk if `flush_interval_s` has passed since the last flush."""
+        if self._clock() - self._last_flush >= self._flush_interval_s:
+            self.flush()
+            return True
+        return False
+
+    def flush(self) -> None:
+        """End the current chunk now and push it to the OS (and the disk if `fsync`)."""
+        if self._closed:
+            return
+        w: Any = self._writer
+        if hasattr(w, "flush"):
+            w.flush()
+        else:  # mcap < 1.6: no public flush; end the chunk with the internal finaliser
+            w._Writer__finalize_chunk()
+            self._file.flush()
+        if self._fsync:
+            os.fsync(self._file.fileno())
+        self._last_flush = self._clock()
+        self.flush_count += 1
+
+    def close(self) -> None:
+        """Write the last chunk, the summary (schemas, channels, statistics, indexes) and the
+        footer, then close the file. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._writer.finish()
+        finally:
+            self._file.close()
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
