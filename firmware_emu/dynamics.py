@@ -267,6 +267,10 @@ class Plant:
             self.contact.max_impact_speed_m_s = max(self.contact.max_impact_speed_m_s, impact)
 
     @property
+    def ground_z_or_zero(self) -> float:
+        return 0.0 if self.ground_z is None else self.ground_z
+
+    @property
     def on_ground(self) -> bool:
         return self.ground_z is not None and self.state[Z] <= self.ground_z + 1e-9
 

@@ -1,0 +1,38 @@
+"""Named, parameterised scenarios for the lockstep runner."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from firmware_emu.scenarios.base import ScenarioResult, ScenarioSpec
+from firmware_emu.scenarios.flights import (
+    broadcast_latency,
+    hover,
+    point_to_point,
+    push,
+    two_vehicles,
+)
+
+# Closed-loop scenarios; `luukkonen2011` is open loop and runs through `openloop.py`.
+SCENARIOS: dict[str, Callable[[], ScenarioSpec]] = {
+    "hover": hover,
+    "point-to-point": point_to_point,
+    "push": push,
+    "two-vehicles": two_vehicles,
+    "broadcast-latency": broadcast_latency,
+}
+OPEN_LOOP = ("luukkonen2011",)
+
+
+def scenario_names() -> list[str]:
+    return [*OPEN_LOOP, *SCENARIOS]
+
+
+def get_scenario(name: str) -> ScenarioSpec:
+    try:
+        return SCENARIOS[name]()
+    except KeyError:
+        raise KeyError(f"unknown scenario {name!r}; known: {', '.join(scenario_names())}") from None
+
+
+__all__ = ["SCENARIOS", "ScenarioResult", "ScenarioSpec", "get_scenario", "scenario_names"]

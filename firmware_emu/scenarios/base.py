@@ -1,0 +1,132 @@
+"""Scenario descriptions as data, and what a run records and reports."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from firmware_emu.imu import ImuParams
+from firmware_emu.scenarios.metrics import Criterion
+from firmware_emu.vehicles import HORC250, VehicleParams
+from groundstation.control.pd import PDGains
+
+
+@dataclass(frozen=True)
+class VehicleSetup:
+    name: str
+    params: VehicleParams = HORC250
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # on the ground [m]
+    yaw: float = 0.0  # [rad]
+    gains: PDGains | None = None  # HL gains; None → the scenario's default
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """At flight time ``t`` [s], send ``vehicle`` to ``position`` [m] with ``yaw`` [rad]."""
+
+    t: float
+    vehicle: str
+    position: tuple[float, float, float]
+    yaw: float = 0.0
+
+
+@dataclass(frozen=True)
+class Push:
+    """An external force [N, inertial] on ``vehicle`` for ``duration_s`` from flight time t."""
+
+    t: float
+    vehicle: str
+    force_n: tuple[float, float, float]
+    duration_s: float = 0.1
+
+
+@dataclass(frozen=True)
+class LatencyModel:
+    """A plain delay line for commands: delay = mean ± uniform jitter [s], order kept.
+
+    Stand-in for the XBee link model of the protocol issue.
+    """
+
+    mean_s: float = 0.0
+    jitter_s: float = 0.0
+
+    def sample(self, rng: np.random.Generator) -> float:
+        if self.jitter_s <= 0.0:
+            return self.mean_s
+        return max(0.0, self.mean_s + float(rng.uniform(-self.jitter_s, self.jitter_s)))
+
+
+@dataclass
+class VehicleRecord:
+    """Time series of one vehicle, sampled at the log rate (flight time τ in ``t``)."""
+
+    t: list[float] = field(default_factory=list)
+    state: list[np.ndarray] = field(default_factory=list)
+    pos_sp: list[np.ndarray] = field(default_factory=list)
+    pulses_us: list[tuple[float, ...]] = field(default_factory=list)
+    hl_t: list[float] = field(default_factory=list)
+    hl_saturated: list[bool] = field(default_factory=list)
+    airborne: bool = False  # left the ground during the flight
+    contact_steps_at_takeoff: int = 0  # the plant's contact count at lift-off
+    contact_steps_end: int = 0
+    max_impact_speed_m_s: float = 0.0
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {
+            "t": np.asarray(self.t),
+            "state": np.asarray(self.state),
+            "pos_sp": np.asarray(self.pos_sp),
+            "pulses_us": np.asarray(self.pulses_us),
+            "hl_t": np.asarray(self.hl_t),
+            "hl_saturated": np.asarray(self.hl_saturated, dtype=bool),
+        }
+
+    @property
+    def contact_steps_in_flight(self) -> int:
+        return self.contact_steps_end - self.contact_steps_at_takeoff
+
+
+@dataclass
+class Recording:
+    t_flight_start: float = math.nan  # simulated time of the flight's τ = 0 [s]
+    vehicles: dict[str, VehicleRecord] = field(default_factory=dict)
+    events: list[tuple[float, str]] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class ScenarioResult:
+    name: str
+    seed: int
+    passed: bool
+    criteria: tuple[Criterion, ...]
+    metrics: dict[str, float]
+
+    def report(self) -> str:
+        lines = [f"scenario {self.name} (seed {self.seed}): {'PASS' if self.passed else 'FAIL'}"]
+        lines += [f"  {c.describe()}" for c in self.criteria]
+        extra = {k: v for k, v in self.metrics.items() if k not in {c.name for c in self.criteria}}
+        lines += [f"  {k} = {v:.4g}" for k, v in sorted(extra.items())]
+        return "\n".join(lines)
+
+
+Evaluator = Callable[[Recording, "ScenarioSpec"], tuple[list[Criterion], dict[str, float]]]
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    name: str
+    description: str
+    vehicles: tuple[VehicleSetup, ...]
+    waypoints: tuple[Waypoint, ...]
+    flight_s: float  # flight duration after all vehicles are armed [s]
+    evaluate: Evaluator
+    pushes: tuple[Push, ...] = ()
+    latency: LatencyModel = field(default_factory=LatencyModel)
+    gains: PDGains = field(default_factory=lambda: PDGains(kp=(2.0, 2.0, 2.0), kd=(2.2, 2.2, 2.4)))
+    hl_rate_hz: float = 20.0
+    imu: ImuParams = field(default_factory=ImuParams)
+    calibration_s: float | None = None  # autopilot calibration delay; None → its default (40 s)
+    figure: str = ""  # the thesis figure it mirrors
