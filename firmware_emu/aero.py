@@ -1,0 +1,362 @@
+"""Rotor aerodynamics of the coupled stack: momentum theory and the upper vehicle's wake.
+
+Thesis 2.3.3 (eqs. 2.18–2.25, table 2.2) and its source, Leishman, *Principles of Helicopter
+Aerodynamics* (2006), ch. 2 (momentum theory, coaxial rotors) and ch. 3 (blade element momentum
+theory, BEMT). All functions are pure; SI units; one-dimensional, steady, incompressible,
+inviscid flow, as the thesis assumes.
+
+Three results:
+
+* hover momentum theory: ``v_i = sqrt(T/(2 ρ A))`` (the thesis's 2.24 misprints it without the
+  root, THESIS-NOTES §7 [fix]), ``P = T^{3/2}/sqrt(2 ρ A)``, and in climb
+  ``T = 2 ρ A (V + v_i) v_i``;
+* the coaxial power factor (≈ 1.28 for equal thrusts) of a lower rotor working in the fully
+  contracted wake of an upper one, derived exactly as Leishman §2.14 / the thesis do;
+* a wake thrust-loss model: the thrust factor (≤ 1) of a lower rotor at *fixed rotor speed*
+  when it sits in the slipstream of upper rotors, for the rigid-body simulation.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+R_AIR = 287.0  # specific gas constant of dry air [J/(kg·K)], thesis table 2.2
+P_LAB_PA = 97.8e3  # ambient pressure [Pa], thesis table 2.2
+T_LAB_K = 298.15  # 25 °C laboratory temperature [K], thesis table 2.2
+
+
+class AeroError(ValueError):
+    """An aerodynamic model was asked for something outside its validity."""
+
+
+def air_density(pressure_pa: float = P_LAB_PA, temperature_k: float = T_LAB_K) -> float:
+    """Ideal-gas density ρ = p/(R T) [kg/m³] (thesis 2.23). Lab default ≈ 1.143 kg/m³."""
+    if pressure_pa <= 0.0 or temperature_k <= 0.0:
+        raise AeroError("pressure and absolute temperature must be positive (Pa, K)")
+    return pressure_pa / (R_AIR * temperature_k)
+
+
+RHO_LAB = air_density()  # ≈ 1.143 kg/m³; the thesis rounds to 1.14
+
+
+def disk_area(diameter_m: float) -> float:
+    """Actuator-disk area π d²/4 [m²]; 0.127 m (5-inch) gives 0.01267 m² (table 2.2: 0.0127)."""
+    return math.pi * diameter_m**2 / 4.0
+
+
+# Table 2.2 values, for reproducing the thesis's numbers.
+TABLE_2_2_DISK_AREA_M2 = 0.0127  # rotor disk area [m²]
+TABLE_2_2_THRUST_PER_ROTOR_N = 1.28  # hover thrust per motor [N] (5.1 N total / 4)
+TABLE_2_2_RHO = 1.14  # ambient density as printed [kg/m³]
+
+
+# ---------------------------------------------------------------------------
+# Momentum theory (thesis 2.18–2.22, Leishman §2.2–2.6)
+
+
+def induced_velocity_hover(thrust_n: float, rho: float, area_m2: float) -> float:
+    """Hover induced velocity at the disk, ``v_h = sqrt(T/(2 ρ A))`` [m/s].
+
+    The thesis prints (2.24) as ``(mg/4)/(2ρA)``, which is not even a velocity; with the root,
+    table 2.2's values give 6.65 m/s, the "approximately 7 m/s" of the text.
+    """
+    if thrust_n < 0.0:
+        raise AeroError("momentum theory here needs a non-negative thrust")
+    return math.sqrt(thrust_n / (2.0 * rho * area_m2))
+
+
+def ideal_power_hover(thrust_n: float, rho: float, area_m2: float) -> float:
+    """Ideal induced power in hover, ``P = T^{3/2}/sqrt(2 ρ A) = T v_h`` [W] (thesis 2.22)."""
+    return thrust_n * induced_velocity_hover(thrust_n, rho, area_m2)
+
+
+def induced_velocity_climb(thrust_n: float, rho: float, area_m2: float, climb_m_s: float) -> float:
+    """Induced velocity v_i solving ``T = 2 ρ A (V + v_i) v_i`` for climb speed V ≥ 0 [m/s].
+
+    Root: ``v_i = −V/2 + sqrt((V/2)² + v_h²)``. Momentum theory has no valid solution in the
+    vortex-ring / windmill range −2 v_h < V < 0 (Leishman §2.13), so descent is refused.
+    V is the axial inflow from outside the disk, e.g. the downwash of another rotor.
+    """
+    if climb_m_s < 0.0:
+        raise AeroError("climb speed must be ≥ 0; momentum theory is invalid in slow descent")
+    v_h = induced_velocity_hover(thrust_n, rho, area_m2)
+    half = 0.5 * climb_m_s
+    return -half + math.sqrt(half * half + v_h * v_h)
+
+
+# ---------------------------------------------------------------------------
+# Coaxial rotors (thesis 2.3.3 and 2.25; Leishman §2.14, "lower rotor in the fully developed
+# slipstream of the upper rotor")
+
+
+@dataclass(frozen=True)
+class CoaxialHover:
+    """Momentum-theory solution of a coaxial pair in hover (SI units)."""
+
+    v_upper_m_s: float  # induced velocity at the upper disk
+    u_lower_m_s: float  # mass-averaged velocity through the lower disk, v_u + v_l
+    v_lower_m_s: float  # velocity the lower rotor adds, v_l (the thesis's v_il)
+    w_far_m_s: float  # far-wake velocity below the pair
+    power_upper_w: float
+    power_lower_w: float
+    power_isolated_w: float  # both rotors hovering apart in quiescent air
+    factor: float  # (P_u + P_l) / P_isolated; the thesis's "28 % increase" is factor − 1
+
+
+def coaxial_hover(
+    thrust_upper_n: float, thrust_lower_n: float, rho: float, area_m2: float
+) -> CoaxialHover:
+    """Coaxial pair, lower rotor in the *fully contracted* wake of the upper.
+
+    Derivation (Leishman §2.14; thesis 2.3.3, 2.25). The upper rotor hovers in free air:
+    ``T_u = 2 ρ A v_u²``; its far wake has area A/2 and speed 2 v_u (continuity and energy,
+    2.18–2.20).
+    The lower disk (area A) therefore sees 2 v_u + v_l over its inner half and v_l over its outer
+    half, v_l being the velocity it adds uniformly. Applying 2.18–2.20 to a control volume around
+    the lower rotor, whose inflow is the upper wake and whose outflow is a far wake of speed w:
+
+    * mass (2.25): ``ṁ = ρ (A/2)(2 v_u + v_l) + ρ (A/2) v_l = ρ A (v_u + v_l) = ρ A u``;
+    * momentum: ``T_l = ṁ w − ṁ_u (2 v_u) = ρ A u w − T_u``  (``ṁ_u = ρ A v_u``);
+    * energy: ``P_l = T_l u = ½ ṁ w² − ½ ṁ_u (2 v_u)² = ½ ρ A u w² − T_u v_u``.
+
+    Eliminating w = (T_u + T_l)/(ρ A u) gives the quadratic
+    ``T_l u² + T_u v_u u − (T_u + T_l)²/(2 ρ A) = 0``; its positive root is u. For equal thrusts
+    ``u² + v_h u − 4 v_h² = 0``, u = v_h (√17 − 1)/2 = 1.5616 v_h, and the pair needs
+    ``(1 + 1.5616)/2 = 1.2808`` times the power of two isolated rotors: the thesis's 28 %.
+    The factor depends only on the thrust ratio, not on ρ or A.
+    """
+    if thrust_upper_n <= 0.0 or thrust_lower_n <= 0.0:
+        raise AeroError("coaxial_hover needs positive thrusts on both rotors")
+    v_u = induced_velocity_hover(thrust_upper_n, rho, area_m2)
+    total = thrust_upper_n + thrust_lower_n
+    a, b, c = thrust_lower_n, thrust_upper_n * v_u, -(total**2) / (2.0 * rho * area_m2)
+    u = (-b + math.sqrt(b * b - 4.0 * a * c)) / (2.0 * a)
+    w = total / (rho * area_m2 * u)
+    p_u = thrust_upper_n * v_u
+    p_l = thrust_lower_n * u
+    p_iso = p_u + ideal_power_hover(thrust_lower_n, rho, area_m2)
+    return CoaxialHover(v_u, u, u - v_u, w, p_u, p_l, p_iso, (p_u + p_l) / p_iso)
+
+
+def coaxial_power_factor(thrust_ratio: float = 1.0) -> float:
+    """Power of a coaxial pair over two isolated rotors, for T_lower/T_upper = thrust_ratio.
+
+    1.2808 at equal thrust (thesis: "a 28 % increase", Leishman's κ_int). Independent of ρ, A.
+    """
+    return coaxial_hover(1.0, thrust_ratio, 1.0, 1.0).factor
+
+
+# ---------------------------------------------------------------------------
+# Wake thrust loss at fixed rotor speed
+
+
+@dataclass(frozen=True)
+class Propeller:
+    """Fixed-pitch propeller geometry [m].
+
+    ``pitch_m`` is the geometric pitch (advance per revolution). For a helical, constant-pitch
+    blade the section angle is θ(r) ≈ p/(2π r): an *ideally twisted* blade in Leishman's sense,
+    whose blade-element thrust vanishes when the total inflow through the disk reaches the pitch
+    speed ``v_p = p ω / (2π)``. Using the geometric pitch ignores camber (real props reach zero
+    thrust at a somewhat higher inflow), so the loss predicted below is on the high side.
+    """
+
+    diameter_m: float
+    pitch_m: float
+
+    @property
+    def radius_m(self) -> float:
+        return 0.5 * self.diameter_m
+
+    @property
+    def area_m2(self) -> float:
+        return disk_area(self.diameter_m)
+
+    def pitch_speed(self, omega_rad_s: float) -> float:
+        """Inflow at which the blade stops lifting, ``p ω/(2π)`` [m/s]."""
+        return self.pitch_m * omega_rad_s / (2.0 * math.pi)
+
+
+# Thesis table 4.1 lists "QAV 250 propellers": the 5 × 3 inch (5030) props that shipped with the
+# QAV250 kit (pitch is an estimate; the thesis gives only the 0.127 m diameter). Cross-check: at
+# the HORC hover speed (1142 rad/s) the pitch speed is 13.9 m/s, close to the 13.8 m/s a
+# blade-element estimate (solidity 0.12, lift slope 5.7) gives for the same thrust.
+HORC_PROP = Propeller(diameter_m=0.127, pitch_m=3.0 * 0.0254)
+
+# Slipstream mixing (estimates). A free rotor slipstream eventually becomes a turbulent round
+# jet; the top-hat radius of a round jet grows at ≈ 0.08 per unit length (half-velocity spreading
+# rate 0.094, Pope 2000 §5.1, times 0.85 for the top-hat of equal momentum flux). The tip-vortex
+# sheath keeps the near wake coherent for roughly a diameter, so spreading is phased in over
+# ``WAKE_MIXING_ONSET_M``. Both only matter for how fast the loss fades far below; the thesis's
+# picture (no mixing) is ``mixing_rate=0``.
+WAKE_SPREAD_RATE = 0.08
+WAKE_MIXING_ONSET_M = 0.127
+
+
+@dataclass(frozen=True)
+class Slipstream:
+    """Top-hat slipstream of one rotor at some distance below its disk."""
+
+    radius_m: float
+    speed_m_s: float  # axial velocity, downward (toward −z of the rotor)
+
+
+def slipstream(
+    thrust_n: float,
+    rotor_radius_m: float,
+    distance_below_m: float,
+    rho: float = RHO_LAB,
+    mixing_rate: float = WAKE_SPREAD_RATE,
+    mixing_onset_m: float = WAKE_MIXING_ONSET_M,
+) -> Slipstream:
+    """Radius and speed of a hovering rotor's slipstream at ``distance_below_m`` (h) [m, m/s].
+
+    Momentum part: the axial velocity on the axis of a uniformly loaded actuator disk (a
+    semi-infinite vortex cylinder, Leishman §3 / Branlard & Gaunaa 2015) is
+    ``v(h) = v_h (1 + h/sqrt(h² + R²))``: v_h at the disk, 2 v_h fully contracted (h ≫ R), and
+    decaying upstream (h < 0, the capture tube above the rotor). Continuity gives the top-hat radius
+    ``r(h) = R sqrt(v_h / v(h))`` (R/√2 far below, the thesis's "half the disk area").
+    Mixing part (h > 0 only): ``r_w = r(h) + α h²/(h + L)`` with momentum flux conserved,
+    ``v_w = v(h) r(h)/r_w``, so far below the jet widens linearly and slows as 1/h.
+    """
+    if rotor_radius_m <= 0.0:
+        raise AeroError("rotor radius must be positive")
+    v_h = induced_velocity_hover(thrust_n, rho, math.pi * rotor_radius_m**2)
+    h = distance_below_m
+    growth = 1.0 + h / math.hypot(h, rotor_radius_m)
+    if v_h == 0.0 or growth <= 1e-12:
+        return Slipstream(math.inf if v_h else 0.0, 0.0)
+    v = v_h * growth
+    r = rotor_radius_m / math.sqrt(growth)
+    if h > 0.0 and mixing_rate > 0.0:
+        r_w = r + mixing_rate * h * h / (h + mixing_onset_m)
+        return Slipstream(r_w, v * r / r_w)
+    return Slipstream(r, v)
+
+
+def disk_overlap_fraction(disk_radius_m: float, wake_radius_m: float, distance_m: float) -> float:
+    """Fraction of a disk's area covered by a circular wake whose axis is ``distance_m`` away.
+
+    Exact circle–circle intersection area over the disk area; 0 when laterally clear
+    (d ≥ R + r), C¹ in d.
+    """
+    R, r, d = disk_radius_m, wake_radius_m, abs(distance_m)
+    if r <= 0.0 or d >= R + r:
+        return 0.0
+    if d <= abs(R - r):
+        return min(1.0, (r / R) ** 2)
+    a1 = math.acos(max(-1.0, min(1.0, (d * d + R * R - r * r) / (2.0 * d * R))))
+    a2 = math.acos(max(-1.0, min(1.0, (d * d + r * r - R * R) / (2.0 * d * r))))
+    k = 0.5 * math.sqrt(max(0.0, (-d + R + r) * (d + R - r) * (d - R + r) * (d + R + r)))
+    return (R * R * a1 + r * r * a2 - k) / (math.pi * R * R)
+
+
+def fixed_speed_thrust_ratio(
+    inflow_m_s: float, clean_induced_m_s: float, pitch_speed_m_s: float
+) -> float:
+    """Thrust per area with external inflow V, over the clean value, at the same rotor speed.
+
+    Blade element momentum theory (Leishman §3.2) for an ideally twisted blade: on every annulus
+    blade-element thrust per area is ``ρ K (v_p − v)`` and momentum gives ``2 ρ v (v − V)``, v being
+    the total velocity through the disk and K = σ a Ω R/4 (independent of radius). K follows from
+    the clean state (V = 0, v = v₀): ``K = 2 v₀²/(v_p − v₀)``. With inflow V:
+    ``2 v² + (K − 2V) v − K v_p = 0`` and the ratio is ``(v_p − v)/(v_p − v₀)``.
+    Since v₀ and v_p both scale with ω, the ratio depends on V/ω only. Clipped to [0, 1]: past the
+    pitch speed a real prop windmills, which this model does not cover.
+    """
+    v0, vp, V = clean_induced_m_s, pitch_speed_m_s, inflow_m_s
+    if v0 <= 0.0 or V <= 0.0:
+        return 1.0
+    if vp <= v0:
+        raise AeroError("pitch speed must exceed the clean induced velocity (pitch too small)")
+    K = 2.0 * v0 * v0 / (vp - v0)
+    bq = K - 2.0 * V
+    v = (-bq + math.sqrt(bq * bq + 8.0 * K * vp)) / 4.0
+    return min(1.0, max(0.0, (vp - v) / (vp - v0)))
+
+
+def wake_thrust_factors(
+    upper_rotors_m: Sequence[Sequence[float]],
+    upper_thrusts_n: Sequence[float],
+    lower_rotors_m: Sequence[Sequence[float]],
+    lower_clean_thrusts_n: Sequence[float],
+    k_thrust: float,
+    prop: Propeller = HORC_PROP,
+    rho: float = RHO_LAB,
+    mixing_rate: float = WAKE_SPREAD_RATE,
+    mixing_onset_m: float = WAKE_MIXING_ONSET_M,
+) -> tuple[float, ...]:
+    """Per-rotor thrust factor (≤ 1) of the lower vehicle's rotors in the upper's slipstreams.
+
+    Positions are rotor hubs in one frame whose z axis is the common thrust axis (the coupled
+    body frame, or any frame when both vehicles are level); vertical separation ``h = z_u − z_l``,
+    lateral offset ``hypot(Δx, Δy)``. For each lower rotor and each upper rotor j: the upper's
+    slipstream at h (`slipstream`, from its current thrust) covers a fraction f_j of the lower
+    disk with inflow V_j; on that part the thrust per area at fixed speed drops to
+    τ_j = `fixed_speed_thrust_ratio` (BEMT, from the lower rotor's clean thrust k_T ω²). Then
+    ``factor = 1 − Σ f_j (1 − τ_j)`` (Σ f_j capped at 1; overlapping wakes are not merged).
+
+    Properties: 1 when laterally clear; → 1 far below (jet decays) and far above (capture tube
+    slows); continuous in h and lateral offset. At h = 0 on axis the whole disk sees V = v_u,
+    the climb case of momentum theory; fully contracted (no mixing, h ≫ R) half the disk sees
+    2 v_u, the thesis's picture. Not modelled: wake skew in forward flight or tilt, swirl, the
+    lower's reaction-torque change, ground effect, and the lower's capture tube speeding up the
+    upper's inflow (call again with roles swapped if that matters; it is a few per cent).
+    """
+    if len(upper_rotors_m) != len(upper_thrusts_n):
+        raise AeroError("one thrust per upper rotor")
+    if len(lower_rotors_m) != len(lower_clean_thrusts_n):
+        raise AeroError("one clean thrust per lower rotor")
+    R = prop.radius_m
+    A = prop.area_m2
+    factors: list[float] = []
+    for pl, t0 in zip(lower_rotors_m, lower_clean_thrusts_n, strict=True):
+        if t0 <= 0.0:
+            factors.append(1.0)
+            continue
+        omega = math.sqrt(t0 / k_thrust)
+        v0 = induced_velocity_hover(t0, rho, A)
+        vp = prop.pitch_speed(omega)
+        cover, loss = 0.0, 0.0
+        for pu, tu in zip(upper_rotors_m, upper_thrusts_n, strict=True):
+            if tu <= 0.0:
+                continue
+            s = slipstream(tu, R, pu[2] - pl[2], rho, mixing_rate, mixing_onset_m)
+            f = disk_overlap_fraction(R, s.radius_m, math.hypot(pu[0] - pl[0], pu[1] - pl[1]))
+            if f > 0.0:
+                cover += f
+                loss += f * (1.0 - fixed_speed_thrust_ratio(s.speed_m_s, v0, vp))
+        if cover > 1.0:
+            loss /= cover
+        factors.append(1.0 - loss)
+    return tuple(factors)
+
+
+def wake_thrust_factor(
+    separation_m: float,
+    lateral_offset_m: float,
+    upper_thrust_n: float,
+    lower_clean_thrust_n: float,
+    k_thrust: float,
+    prop: Propeller = HORC_PROP,
+    rho: float = RHO_LAB,
+    mixing_rate: float = WAKE_SPREAD_RATE,
+    mixing_onset_m: float = WAKE_MIXING_ONSET_M,
+) -> float:
+    """`wake_thrust_factors` for one upper rotor and one lower rotor.
+
+    ``separation_m`` is how far the upper disk is above the lower one (negative: below).
+    """
+    return wake_thrust_factors(
+        [(lateral_offset_m, 0.0, separation_m)],
+        [upper_thrust_n],
+        [(0.0, 0.0, 0.0)],
+        [lower_clean_thrust_n],
+        k_thrust,
+        prop,
+        rho,
+        mixing_rate,
+        mixing_onset_m,
+    )[0]
