@@ -6,11 +6,15 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
+import numpy.typing as npt
+
 from groundstation.control.highlevel import HLOutput
 from groundstation.mcaplog.schemas import LogLevel
 from groundstation.protocol.messages import Setpoint
 
 Quaternion = tuple[float, float, float, float]  # (x, y, z, w)
+Floats = Sequence[float] | npt.NDArray[np.floating]  # a vector as tuple, list or numpy array
 
 
 def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> Quaternion:
@@ -36,7 +40,7 @@ def timestamp(t_ns: int) -> dict[str, int]:
     return {"sec": sec, "nsec": nsec}
 
 
-def _xyz(v: Sequence[float]) -> dict[str, float]:
+def _xyz(v: Floats) -> dict[str, float]:
     if len(v) != 3:
         raise ValueError(f"expected 3 components, got {len(v)}")
     return {"x": float(v[0]), "y": float(v[1]), "z": float(v[2])}
@@ -44,7 +48,7 @@ def _xyz(v: Sequence[float]) -> dict[str, float]:
 
 def pose_in_frame(
     t_ns: int,
-    position: Sequence[float],
+    position: Floats,
     roll: float,
     pitch: float,
     yaw: float,
@@ -83,11 +87,11 @@ def log_message(
 
 def vehicle_state(
     t: float,
-    position: Sequence[float],
-    velocity: Sequence[float],
-    euler: Sequence[float],
-    body_rates: Sequence[float],
-    motor_speeds: Sequence[float],
+    position: Floats,
+    velocity: Floats,
+    euler: Floats,
+    body_rates: Floats,
+    motor_speeds: Floats,
     coupled: bool | None = None,
 ) -> dict[str, Any]:
     """quadlink.VehicleState from SI values (euler = roll, pitch, yaw; rates = p, q, r)."""
@@ -118,15 +122,15 @@ def setpoint(sp: Setpoint) -> dict[str, Any]:
 
 
 def hl_command(
-    a_des: Sequence[float],
+    a_des: Floats,
     roll: float,
     pitch: float,
     yaw: float,
     thrust_n: float,
     thrust_us: float,
     saturated: Mapping[str, bool],
-    position_setpoint: Sequence[float],
-    velocity_setpoint: Sequence[float] | None = None,
+    position_setpoint: Floats,
+    velocity_setpoint: Floats | None = None,
 ) -> dict[str, Any]:
     """quadlink.HLCommand (body frame). `saturated` has roll, pitch, thrust_low, thrust_high."""
     out: dict[str, Any] = {
