@@ -41,5 +41,18 @@ def plot_recording(rec: Recording, path: Path, title: str) -> Path:
     for name, vr in rec.vehicles.items():
         a = vr.arrays()
         series[name] = PositionSeries(a["t"], a["state"][:, :3], a["pos_sp"])
-    events = [(t - rec.t_flight_start, msg) for t, msg in rec.events if t >= rec.t_flight_start]
-    return plot_positions(series, path, title=title, events=events[:12])
+    t0 = rec.t_flight_start
+    events = [(t - t0, _short(msg)) for t, msg in rec.events if t >= t0 and _marked(msg)]
+    return plot_positions(series, path, title=title, events=events[:20])
+
+
+_MARKS = ("push", "failsafe", "coupl", "capture", "kill", "gain", "land")
+
+
+def _marked(msg: str) -> bool:
+    return any(m in msg.lower() for m in _MARKS)
+
+
+def _short(msg: str) -> str:
+    return msg if len(msg) <= 40 else msg[:37] + "..."
+

@@ -187,6 +187,7 @@ def run_scenario(
                 event(t, f"all vehicles armed; flight starts at t = {t_flight:.3f} s")
                 for p in spec.pushes:
                     world.push(p.vehicle, t_flight + p.t, p.duration_s, np.array(p.force_n))
+                    rec.events.append((t_flight + p.t, f"{p.vehicle}: push {p.force_n} N"))
         # -- low level and physics ------------------------------------------------------
         world.step()
         k += 1

@@ -125,7 +125,7 @@ class ScenarioSpec:
     evaluate: Evaluator
     pushes: tuple[Push, ...] = ()
     latency: LatencyModel = field(default_factory=LatencyModel)
-    gains: PDGains = field(default_factory=lambda: PDGains(kp=(2.0, 2.0, 2.0), kd=(2.2, 2.2, 2.4)))
+    gains: PDGains = field(default_factory=lambda: PDGains(kp=(2.0, 2.0, 2.0), kd=(1.7, 1.7, 2.4)))
     hl_rate_hz: float = 20.0
     imu: ImuParams = field(default_factory=ImuParams)
     calibration_s: float | None = None  # autopilot calibration delay; None → its default (40 s)

@@ -1,0 +1,44 @@
+# quadlink: `make demo` runs the main job on the emulator, `make test` runs the tests.
+# Both create the virtualenv on first use.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+CORES  := groundstation/control groundstation/protocol groundstation/station.py \
+          groundstation/estimation.py groundstation/mcaplog \
+          firmware_emu/dynamics.py firmware_emu/vehicles.py firmware_emu/imu.py \
+          firmware_emu/autopilot.py firmware_emu/autopilot_calibration.py \
+          firmware_emu/autopilot_control.py firmware_emu/autopilot_params.py \
+          firmware_emu/autopilot_types.py firmware_emu/world.py firmware_emu/sim.py \
+          firmware_emu/scenarios
+
+.PHONY: demo test lint typecheck pytest bench clean venv
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/firmware-emu sim point-to-point --seed 1 --out logs/demo.mcap
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+typecheck: $(STAMP)
+	$(VENV)/bin/mypy $(CORES)
+
+pytest: $(STAMP)
+	$(VENV)/bin/pytest
+
+test: lint typecheck pytest
+
+bench: $(STAMP)
+	$(PY) benchmarks/lockstep_speed.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
