@@ -372,12 +372,11 @@ def capture_disturbance(
         atol=1e-12,
         max_step=1e-3,
     )
-    w = assembly.magnet_work(g0)
-    work_ok = 0.5 * m2 * v0 * v0 < assembly.magnet_work(assembly.range_m) - w or v0 >= 0.0
     if len(sol.t_events[0]) == 0:
         return Disturbance(False, 0.0, 0.0, 0.0, math.inf, (0.0, 0.0, 0.0))
     v_imp = float(-sol.y_events[0][0][1])
-    v_imp_work = math.sqrt(v0 * v0 + 2.0 * w / m2) if work_ok else math.nan
+    # work–energy: ½ m2 v_imp² = ½ m2 v0² + ∫₀^δ F (holds for a separating start too, if captured)
+    v_imp_work = math.sqrt(v0 * v0 + 2.0 * assembly.magnet_work(g0) / m2)
     v_d = v_imp - v0
     return Disturbance(
         captured=True,
