@@ -82,10 +82,10 @@ def test_two_horc250_mass_cg_inertia_by_hand() -> None:
 def test_lateral_offset_shows_up_as_product_of_inertia() -> None:
     b = couple_bodies(HORC250, HORC250, 0.15, lateral_offset_m=(0.01, 0.0))
     I = np.asarray(b.inertia_full_kg_m2)
-    masses = [(M, b.upper.cg_offset_m), (M, b.lower.cg_offset_m)]
+    up, lo = np.asarray(b.upper.cg_offset_m), np.asarray(b.lower.cg_offset_m)
     # assemblies sit on their vehicle's axis 0.065 m toward the other vehicle
-    masses += [(MA, np.add(b.upper.cg_offset_m, (0, 0, -0.065)))]
-    masses += [(MA, np.add(b.lower.cg_offset_m, (0, 0, 0.065)))]
+    DZ = np.array([0.0, 0.0, 0.065])
+    masses = [(M, up), (M, lo), (MA, up - DZ), (MA, lo + DZ)]
     ixz = -sum(m * p[0] * p[2] for m, p in masses)
     assert I[0, 2] == pytest.approx(ixz) and I[2, 0] == pytest.approx(ixz)
     assert b.off_diagonal_max_kg_m2 == pytest.approx(abs(ixz))
