@@ -1,8 +1,8 @@
 """`firmware-emu`: the vehicle side from the command line.
 
-    firmware-emu list
-    firmware-emu sim SCENARIO [--seed N] [--duration S] [--out logs/NAME.mcap]
-                              [--csv FILE] [--plot FILE.png] [--calibration-s S] [--quiet]
+firmware-emu list
+firmware-emu sim SCENARIO [--seed N] [--duration S] [--out logs/NAME.mcap]
+                          [--csv FILE] [--plot FILE.png] [--calibration-s S] [--quiet]
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ def _sim_open_loop(args: argparse.Namespace, out: Path, csv_path: Path, png: Pat
     from firmware_emu.outputs import write_states_csv
     from firmware_emu.simlog import SimLog, ns
     from groundstation.mcaplog import payloads
-    from groundstation.mcaplog.topics import SCENARIO_RESULT_TOPIC, VehicleTopics
+    from groundstation.mcaplog.topics import VehicleTopics
     from groundstation.plots import PositionSeries, plot_positions
 
     run = run_luukkonen(duration_s=args.duration or 2.0, seed=args.seed)
@@ -67,15 +67,11 @@ def _sim_open_loop(args: argparse.Namespace, out: Path, csv_path: Path, png: Pat
         tn = ns(float(t))
         log.writer.write(tp.truth_pose, tn, payloads.pose_in_frame(tn, y[0:3], *y[6:9]))
         log.writer.write(
-            tp.truth_state, tn, payloads.vehicle_state(float(t), y[0:3], y[3:6], y[6:9],
-                                                       y[9:12], w)  # fmt: skip
+            tp.truth_state,
+            tn,
+            payloads.vehicle_state(float(t), y[0:3], y[3:6], y[6:9], y[9:12], w),
         )
-    log.writer.write(
-        SCENARIO_RESULT_TOPIC,
-        ns(float(run.t[-1])),
-        {"name": run.result.name, "seed": args.seed, "passed": run.result.passed,
-         "metrics": run.result.metrics},
-    )  # fmt: skip
+    log.result(float(run.t[-1]), run.result)
     log.close()
     write_states_csv(csv_path, {"quad1": (run.t, run.states)})
     series = {
@@ -121,13 +117,17 @@ def _sim_closed_loop(args: argparse.Namespace, out: Path, csv_path: Path, png: P
     write_states_csv(csv_path, recording_series(run.recording))
     plot_recording(run.recording, png, f"{spec.name} (seed {args.seed})")
     print(run.result.report())
-    print(f"simulated {run.sim_seconds:.1f} s in {wall:.2f} s ({run.sim_seconds / wall:.0f}x real time)")
+    speed = run.sim_seconds / wall
+    print(f"simulated {run.sim_seconds:.1f} s in {wall:.2f} s ({speed:.0f}x real time)")
     return run.result.passed
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="firmware-emu", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="firmware-emu",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the scenarios").set_defaults(func=_cmd_list)
     s = sub.add_parser("sim", help="run a scenario in lockstep, headless")
@@ -137,8 +137,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default=None, help="MCAP path (default logs/SCENARIO-seedN.mcap)")
     s.add_argument("--csv", default=None, help="CSV path (default beside the MCAP)")
     s.add_argument("--plot", default=None, help="PNG path (default beside the MCAP)")
-    s.add_argument("--calibration-s", type=float, default=None,
-                   help="autopilot calibration delay after boot (default 40 s, as the thesis)")
+    s.add_argument(
+        "--calibration-s",
+        type=float,
+        default=None,
+        help="autopilot calibration delay after boot (default 40 s, as the thesis)",
+    )
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_sim)
     return p

@@ -29,9 +29,7 @@ class OpenLoopRun:
     result: ScenarioResult
 
 
-def run_luukkonen(
-    duration_s: float = DURATION_S, dt: float = 1e-3, seed: int = 0
-) -> OpenLoopRun:
+def run_luukkonen(duration_s: float = DURATION_S, dt: float = 1e-3, seed: int = 0) -> OpenLoopRun:
     vehicle = LUUKKONEN2011.with_drag(LUUKKONEN_DRAG_KG_S)
     fn = luukkonen_omega_fn(vehicle)
     t, ys = simulate_rk4(vehicle, fn, duration_s, dt)
@@ -43,9 +41,7 @@ def run_luukkonen(
         Criterion("rk4_vs_rk45_position_error_m", pos_err, 1e-6),
         Criterion("rk4_vs_rk45_angle_error_rad", ang_err, 1e-5),
     )
-    metrics = {
-        c.name: c.value for c in crit
-    } | {
+    metrics = {c.name: c.value for c in crit} | {
         "final_x_m": float(final[0]),
         "final_y_m": float(final[1]),
         "final_z_m": float(final[2]),

@@ -55,4 +55,3 @@ def _marked(msg: str) -> bool:
 
 def _short(msg: str) -> str:
     return msg if len(msg) <= 40 else msg[:37] + "..."
-

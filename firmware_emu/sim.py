@@ -107,10 +107,14 @@ def run_scenario(
     links: dict[str, DelayLine] = {}
     rec = Recording()
     for vs in spec.vehicles:
-        overrides = {} if spec.calibration_s is None else {"calibration_delay_s": spec.calibration_s}
+        overrides = (
+            {} if spec.calibration_s is None else {"calibration_delay_s": spec.calibration_s}
+        )
         ap_params = autopilot_params_for(vs.params, **overrides)
         world.add_vehicle(vs.name, vs.params, vs.start, vs.yaw, spec.imu, ap_params)
-        stations[vs.name] = VehicleStation(vs.name, hl_params_for(vs.params, vs.gains or spec.gains))
+        stations[vs.name] = VehicleStation(
+            vs.name, hl_params_for(vs.params, vs.gains or spec.gains)
+        )
         links[vs.name] = DelayLine(spec, rng)
         rec.vehicles[vs.name] = VehicleRecord()
     hl_every = max(1, round(cfg.ll_rate_hz / spec.hl_rate_hz))
@@ -168,8 +172,11 @@ def run_scenario(
             for msg in link.deliver(t):
                 if isinstance(msg, Command):
                     ack = ap.handle_command(t, msg)
-                    event(t, f"{name}: {msg.kind.name} {'accepted' if ack.accepted else 'refused'}"
-                          + (f" ({ack.reason})" if ack.reason else ""))
+                    event(
+                        t,
+                        f"{name}: {msg.kind.name} {'accepted' if ack.accepted else 'refused'}"
+                        + (f" ({ack.reason})" if ack.reason else ""),
+                    )
                     if ack.accepted and msg.kind is CommandKind.ARM:
                         armed.add(name)
                 else:

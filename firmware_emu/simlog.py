@@ -69,8 +69,15 @@ class SimLog:
             self.writer.write(
                 tp.imu,
                 tn,
-                {"t": s.t, "roll": s.roll, "pitch": s.pitch, "yaw": s.yaw,
-                 "p": s.p, "q": s.q, "r": s.r},
+                {
+                    "t": s.t,
+                    "roll": s.roll,
+                    "pitch": s.pitch,
+                    "yaw": s.yaw,
+                    "p": s.p,
+                    "q": s.q,
+                    "r": s.r,
+                },
             )
         self.writer.write(tp.motors, tn, {"t": t, "pulses_us": list(v.pulses_us)})
 

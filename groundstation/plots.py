@@ -46,8 +46,16 @@ def plot_positions(
             ax.axvline(te, color="0.4", lw=0.8, ls=":")
     if events:
         for te, text in events:
-            axes[0].annotate(text, (te, 1.0), xycoords=("data", "axes fraction"), fontsize=7,
-                             rotation=90, va="top", ha="right", color="0.3")
+            axes[0].annotate(
+                text,
+                (te, 1.0),
+                xycoords=("data", "axes fraction"),
+                fontsize=7,
+                rotation=90,
+                va="top",
+                ha="right",
+                color="0.3",
+            )
     axes[0].legend(loc="best", fontsize=7, ncol=2)
     axes[-1].set_xlabel("time [s]")
     if title:

@@ -64,9 +64,7 @@ def _finite3(v: tuple[float, float, float] | np.ndarray, name: str) -> np.ndarra
 class VehicleStation:
     """High-level state of one vehicle: estimate, mode, set point, sequence numbers."""
 
-    def __init__(
-        self, name: str, hl_params: HLParams, config: StationConfig | None = None
-    ) -> None:
+    def __init__(self, name: str, hl_params: HLParams, config: StationConfig | None = None) -> None:
         self.name = name
         self.controller = HighLevelController(hl_params)
         self.config = config or StationConfig()

@@ -92,7 +92,9 @@ P2P_END = 32.0
 
 
 def _step_criteria(
-    rec: Recording, name: str, legs: tuple[tuple[float, tuple[float, float, float]], ...],
+    rec: Recording,
+    name: str,
+    legs: tuple[tuple[float, tuple[float, float, float]], ...],
     end: float,
 ) -> tuple[list[Criterion], dict[str, float]]:
     a = _flight(rec, name)
@@ -211,11 +213,11 @@ def two_vehicles() -> ScenarioSpec:
     return ScenarioSpec(
         name="two-vehicles",
         description="two vehicles fly point to point side by side (thesis fig 4.10)",
-        vehicles=(VehicleSetup("quad1", start=(0.0, 0.0, 0.0)),
-                  VehicleSetup("quad2", start=(0.0, 1.5, 0.0))),
-        waypoints=tuple(
-            Waypoint(t, name, p) for name, legs in TWO_LEGS.items() for t, p in legs
+        vehicles=(
+            VehicleSetup("quad1", start=(0.0, 0.0, 0.0)),
+            VehicleSetup("quad2", start=(0.0, 1.5, 0.0)),
         ),
+        waypoints=tuple(Waypoint(t, name, p) for name, legs in TWO_LEGS.items() for t, p in legs),
         flight_s=TWO_END,
         evaluate=_eval_two,
         figure="4.10",

@@ -52,9 +52,7 @@ def step_metrics(
     return StepMetrics(over, settle, ss, rise)
 
 
-def recovery_time(
-    t: np.ndarray, dev: np.ndarray, t0: float, band: float
-) -> float:
+def recovery_time(t: np.ndarray, dev: np.ndarray, t0: float, band: float) -> float:
     """Time after t0 until the deviation stays within ``band`` [s]; inf if never."""
     sel = t >= t0
     tt, dd = t[sel], dev[sel]
