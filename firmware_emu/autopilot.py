@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from firmware_emu.autopilot_calibration import Calibration
 from firmware_emu.autopilot_control import AttitudeController, wrap_angle
 from firmware_emu.autopilot_params import AutopilotParams, autopilot_params_for
@@ -180,21 +178,21 @@ class Autopilot:
         self._t_prev = t
         self._loops += 1
         g = pr.gyro_range_rad_s
-        raw = np.array(
-            [
-                wrap_angle(_finite(imu.roll)),
-                min(max(_finite(imu.pitch), -math.pi / 2), math.pi / 2),
-                min(max(_finite(imu.p), -g), g),
-                min(max(_finite(imu.q), -g), g),
-                min(max(_finite(imu.r), -g), g),
-            ]
+        raw = (
+            wrap_angle(_finite(imu.roll)),
+            min(max(_finite(imu.pitch), -math.pi / 2), math.pi / 2),
+            min(max(_finite(imu.p), -g), g),
+            min(max(_finite(imu.q), -g), g),
+            min(max(_finite(imu.r), -g), g),
         )
         cal = self.calibration
         if self.mode is Mode.CALIBRATING and cal.add(t, raw):
             self.mode = Mode.DISARMED
-        roll = raw[0] - cal.angle_offsets[0]
-        pitch = raw[1] - cal.angle_offsets[1]
-        rates = raw[2:] - np.array(cal.gyro_biases)
+        off = cal.angle_offsets
+        gb = cal.gyro_biases
+        roll = raw[0] - off[0]
+        pitch = raw[1] - off[1]
+        rates = (raw[2] - gb[0], raw[3] - gb[1], raw[4] - gb[2])
         if self._yaw_t is None:
             self._yaw = wrap_angle(_finite(imu.yaw))
         else:
@@ -203,8 +201,8 @@ class Autopilot:
             )
             self._yaw = wrap_angle(self._yaw + yaw_rate * max(t - self._yaw_t, 0.0))
             self._yaw_t = t
-        self._att = (float(roll), float(pitch), self._yaw)
-        self._rates = (float(rates[0]), float(rates[1]), float(rates[2]))
+        self._att = (roll, pitch, self._yaw)
+        self._rates = rates
         if self.mode is Mode.ARMED:
             self._update_failsafe(t)
         if self.mode is not Mode.ARMED:
@@ -212,19 +210,18 @@ class Autopilot:
             self._pulses = self._off
             return self._pulses
         sp = self._setpoint
+        att_sp: tuple[float, float, float]
         if self.failsafe is FailsafeStage.LEVEL_DESCEND:
-            att_sp = np.array([0.0, 0.0, self._hold_yaw])
+            att_sp = (0.0, 0.0, self._hold_yaw)
             thrust = self._fs_thrust
         elif sp is None:
-            att_sp = np.array([0.0, 0.0, self._hold_yaw])
+            att_sp = (0.0, 0.0, self._hold_yaw)
             thrust = pr.pulse_min_us
         else:
             lim = pr.tilt_limit_rad
-            att_sp = np.array([min(max(sp.roll, -lim), lim), min(max(sp.pitch, -lim), lim), sp.yaw])
+            att_sp = (min(max(sp.roll, -lim), lim), min(max(sp.pitch, -lim), lim), sp.yaw)
             thrust = float(sp.thrust_us)
-        pulses = self._ctrl.update(att_sp, np.array(self._att), rates, thrust, dt)
-        pulses = np.where(np.isfinite(pulses), pulses, pr.pulse_min_us)
-        self._pulses = tuple(float(x) for x in pulses)
+        self._pulses = self._ctrl.update(att_sp, self._att, rates, thrust, dt)
         return self._pulses
 
     def _update_failsafe(self, t: float) -> None:

@@ -232,8 +232,12 @@ class Plant:
         return y
 
     def omega_from_pulses(self, pulses_us: Sequence[float]) -> np.ndarray:
-        motor = self.params.motor
-        return np.array([motor.omega_from_pulse(float(p)) for p in pulses_us], dtype=np.float64)
+        """Steady-state rotor speeds [rad/s] for ESC pulses [µs] (`MotorModel`, vectorised)."""
+        m = self.params.motor
+        frac = (np.asarray(pulses_us, dtype=np.float64) - m.pulse_min_us) / (
+            m.pulse_max_us - m.pulse_min_us
+        )
+        return m.omega_max_rad_s * np.minimum(np.maximum(frac, 0.0), 1.0)
 
     def step(self, pulses_us: Sequence[float], duration: float) -> None:
         """Advance ``duration`` seconds with ESC pulses held (ZOH), in steps of ``dt``."""

@@ -72,6 +72,9 @@ def _signed_uniform(rng: np.random.Generator, lo: float, hi: float, n: int) -> n
     return np.asarray(mag * sign, dtype=float)
 
 
+_NOISE_BLOCK = 256  # noise samples drawn per numpy call
+
+
 class Imu:
     """A simulated IMU; per-boot biases are drawn from ``rng`` at construction."""
 
@@ -96,6 +99,11 @@ class Imu:
         self._gyro_bias = gyro_bias
         self._yaw: float | None = None
         self._t_last: float | None = None
+        self._final_f = (float(final[0]), float(final[1]))
+        self._initial_f = (float(self._initial_bias[0]), float(self._initial_bias[1]))
+        self._gyro_f = (float(gyro_bias[0]), float(gyro_bias[1]), float(gyro_bias[2]))
+        self._noise_buf: list[list[float]] = []
+        self._noise_i = 0
 
     @property
     def final_bias(self) -> tuple[float, float]:
@@ -116,29 +124,40 @@ class Imu:
     def bias_at(self, t: float) -> tuple[float, float]:
         """(roll, pitch) bias at time ``t`` [rad]; the power-up value before ``t_boot``."""
         decay = math.exp(-max(t - self.t_boot, 0.0) / self.time_constant_s)
-        b = self._final_bias + (self._initial_bias - self._final_bias) * decay
-        return (float(b[0]), float(b[1]))
+        f0, f1 = self._final_f
+        i0, i1 = self._initial_f
+        return (f0 + (i0 - f0) * decay, f1 + (i1 - f1) * decay)
+
+    def _noise(self) -> tuple[float, float, float, float, float]:
+        """Next (roll, pitch, p, q, r) noise draw; standard normals drawn in blocks (one numpy
+        call per ``_NOISE_BLOCK`` samples instead of two per sample)."""
+        if self._noise_i >= len(self._noise_buf):
+            pr = self.params
+            z = self._rng.standard_normal((_NOISE_BLOCK, 5))
+            z[:, :2] *= pr.angle_noise_rad
+            z[:, 2:] *= pr.gyro_noise_rad_s
+            self._noise_buf = z.tolist()
+            self._noise_i = 0
+        n = self._noise_buf[self._noise_i]
+        self._noise_i += 1
+        return (n[0], n[1], n[2], n[3], n[4])
 
     def sample(self, t: float, state: np.ndarray) -> ImuSample:
         """Read the IMU at time ``t`` [s] given the truth state; call with ``t`` increasing."""
         if self._t_last is not None and t < self._t_last:
             raise ValueError(f"IMU sampled at t={t} s before the previous sample {self._t_last} s")
         pr = self.params
-        if pr.noise_enabled:
-            n_ang = self._rng.normal(0.0, pr.angle_noise_rad, size=2)
-            n_gyro = self._rng.normal(0.0, pr.gyro_noise_rad_s, size=3)
-        else:
-            n_ang = np.zeros(2)
-            n_gyro = np.zeros(3)
+        n = self._noise() if pr.noise_enabled else (0.0, 0.0, 0.0, 0.0, 0.0)
         b_roll, b_pitch = self.bias_at(t)
-        roll = float(state[_PHI]) + b_roll + float(n_ang[0])
-        pitch = -float(state[_THETA]) + b_pitch + float(n_ang[1])
-        gb = self._gyro_bias
-        p = float(state[_P]) + float(gb[0]) + float(n_gyro[0])
-        q = -float(state[_Q]) + float(gb[1]) + float(n_gyro[1])
-        r = -float(state[_R]) + float(gb[2]) + float(n_gyro[2])
+        phi, theta, psi, sp, sq, sr = state[_PHI : _R + 1].tolist()
+        roll = phi + b_roll + n[0]
+        pitch = -theta + b_pitch + n[1]
+        g0, g1, g2 = self._gyro_f
+        p = sp + g0 + n[2]
+        q = -sq + g1 + n[3]
+        r = -sr + g2 + n[4]
         if self._yaw is None or self._t_last is None:
-            self._yaw = -float(state[_PSI])
+            self._yaw = -psi
         else:
             yaw_rate = (math.sin(roll) * q + math.cos(roll) * r) / max(math.cos(pitch), 1e-3)
             self._yaw += yaw_rate * (t - self._t_last)
