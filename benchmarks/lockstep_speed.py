@@ -1,0 +1,123 @@
+"""Lockstep speed: simulated seconds per wall second, with ratios against an in-run baseline.
+
+Baseline: the plant alone (RK4 at 1 kHz, pulses held, 200 Hz calls), measured in the same
+process right before the scenarios, so ratios compare like with like on whatever machine runs
+this. Then the full loop (IMU → autopilot → plant at 200 Hz, station at 20 Hz, mocap noise,
+recording) for each scenario, without and with MCAP logging, and a profile of where the time
+goes, grouped by module.
+
+    .venv/bin/python benchmarks/lockstep_speed.py [--flight S] [--scenarios hover two-vehicles]
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import dataclasses
+import pstats
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+from firmware_emu.dynamics import Plant
+from firmware_emu.scenarios import get_scenario
+from firmware_emu.sim import SimConfig, run_scenario
+from firmware_emu.simlog import SimLog
+from firmware_emu.vehicles import HORC250
+
+
+def plant_only(sim_s: float) -> float:
+    """Simulated seconds per wall second of the bare plant, called as the world calls it."""
+    p = Plant(HORC250, Plant.hover_state(HORC250, 1.0))
+    pulses = [HORC250.hover_pulse_us] * 4
+    n = round(sim_s * 200)
+    p.step(pulses, 0.005)  # compile / load the numba cache outside the timing
+    t0 = time.perf_counter()
+    for _ in range(n):
+        p.step(pulses, 0.005)
+    return sim_s / (time.perf_counter() - t0)
+
+
+def scenario_speed(name: str, flight_s: float | None, log: bool) -> tuple[float, float]:
+    spec = get_scenario(name)
+    cfg = SimConfig(seed=1, flight_s=flight_s)
+    with tempfile.TemporaryDirectory() as d:
+        simlog = SimLog(Path(d) / "bench.mcap") if log else None
+        t0 = time.perf_counter()
+        run = run_scenario(spec, cfg, log=simlog)
+        if simlog is not None:
+            simlog.close()
+        wall = time.perf_counter() - t0
+    return run.sim_seconds / wall, run.sim_seconds
+
+
+def flight_only_speed(name: str, flight_s: float) -> float:
+    """Speed of the flight phase alone: a short calibration, so boot time is negligible."""
+    spec = dataclasses.replace(get_scenario(name), calibration_s=0.5)
+    t0 = time.perf_counter()
+    run = run_scenario(spec, SimConfig(seed=1, flight_s=flight_s))
+    return run.sim_seconds / (time.perf_counter() - t0)
+
+
+GROUPS = {
+    "dynamics.py": "plant (numba RK4)",
+    "imu.py": "IMU model",
+    "autopilot": "autopilot twin",
+    "world.py": "world loop",
+    "station.py": "station (HL)",
+    "estimation.py": "station (HL)",
+    "control/": "station (HL)",
+    "sim.py": "runner",
+    "scenarios/": "runner",
+    "mcaplog/": "MCAP logging",
+    "simlog.py": "MCAP logging",
+    "mcap/": "MCAP logging",
+    "json/": "MCAP logging",
+}
+
+
+def profile(name: str, flight_s: float) -> dict[str, float]:
+    spec = dataclasses.replace(get_scenario(name), calibration_s=0.5)
+    prof = cProfile.Profile()
+    with tempfile.TemporaryDirectory() as d:
+        simlog = SimLog(Path(d) / "prof.mcap")
+        prof.enable()
+        run_scenario(spec, SimConfig(seed=1, flight_s=flight_s), log=simlog)
+        simlog.close()
+        prof.disable()
+    st = pstats.Stats(prof)
+    out: dict[str, float] = defaultdict(float)
+    total = 0.0
+    for (file, _line, _fn), (_cc, _nc, tt, _ct, _callers) in st.stats.items():  # type: ignore[attr-defined]
+        total += tt
+        group = next((g for k, g in GROUPS.items() if k in file), "other (numpy, builtins)")
+        out[group] += tt
+    return {k: v / total for k, v in sorted(out.items(), key=lambda kv: -kv[1])}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--flight", type=float, default=None, help="flight seconds per scenario")
+    ap.add_argument("--scenarios", nargs="+", default=["hover", "two-vehicles"])
+    args = ap.parse_args()
+    base = plant_only(60.0)
+    print(f"baseline: plant alone (HORC250, 1 kHz RK4, 200 Hz calls): {base:8.0f}x real time")
+    print()
+    print(f"{'scenario':<16} {'logging':<8} {'sim s':>7} {'x real time':>12} {'vs plant':>9}")
+    for name in args.scenarios:
+        for log in (False, True):
+            speed, sim_s = scenario_speed(name, args.flight, log)
+            print(f"{name:<16} {'on' if log else 'off':<8} {sim_s:7.1f} {speed:12.0f} "
+                  f"{speed / base:9.3f}")  # fmt: skip
+        fo = flight_only_speed(name, 30.0)
+        print(f"{name:<16} {'off':<8} {'flight':>7} {fo:12.0f} {fo / base:9.3f}")
+    print()
+    for name in args.scenarios:
+        print(f"where the time goes ({name}, logging on, cProfile self time):")
+        for group, frac in profile(name, 20.0).items():
+            print(f"  {group:<26} {100 * frac:5.1f} %")
+
+
+if __name__ == "__main__":
+    main()
