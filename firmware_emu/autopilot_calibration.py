@@ -7,6 +7,8 @@ flat, still surface; the means become the angle offsets and gyro biases the loop
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 
@@ -35,12 +37,12 @@ class Calibration:
         """Time until the window closes [s]."""
         return max(self.end_s - t, 0.0)
 
-    def add(self, t: float, raw: np.ndarray) -> bool:
+    def add(self, t: float, raw: Sequence[float]) -> bool:
         """Offer one raw sample at ``t``; True once the window has closed and results are set."""
         if t < self.start_s:
             return False
         if t < self.end_s:
-            self._sum += raw
+            self._sum += np.asarray(raw, dtype=float)
             self._n += 1
             return False
         if self._n == 0:  # no samples fell in the window: open a new one now
