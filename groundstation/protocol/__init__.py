@@ -1,5 +1,27 @@
-"""Wire formats shared by the ground station and the firmware twin."""
+"""Wire formats shared by the ground station and the firmware twin (spec: firmware/PROTOCOL.md)."""
 
-from groundstation.protocol.messages import Command, CommandAck, CommandKind, Setpoint
+from groundstation.protocol.errors import ProtocolError
+from groundstation.protocol.messages import (
+    AckReason,
+    Command,
+    CommandAck,
+    CommandKind,
+    Failsafe,
+    Heartbeat,
+    Setpoint,
+    Telemetry,
+    VehicleMode,
+)
 
-__all__ = ["Command", "CommandAck", "CommandKind", "Setpoint"]
+__all__ = [
+    "AckReason",
+    "Command",
+    "CommandAck",
+    "CommandKind",
+    "Failsafe",
+    "Heartbeat",
+    "ProtocolError",
+    "Setpoint",
+    "Telemetry",
+    "VehicleMode",
+]

@@ -36,9 +36,83 @@ class Command:
     seq: int = 0
 
 
+class AckReason(enum.IntEnum):
+    """Why a command was refused (or a remark on an accepted one); one byte on the v2 wire."""
+
+    NONE = 0
+    CALIBRATING = 1  # arming refused while the LED is on
+    ARMED = 2  # calibrating refused while armed
+    THRUST_TOO_HIGH = 3  # arming refused: latest setpoint thrust above the arming limit
+    ALREADY_ARMED = 4  # ARM accepted, nothing changed
+    UNKNOWN_COMMAND = 5
+    OTHER = 255  # a reason the wire has no code for
+
+
+ACK_REASON_TEXT: dict[AckReason, str] = {
+    AckReason.NONE: "",
+    AckReason.CALIBRATING: "calibrating: wait for the LED off (telemetry shows the time left)",
+    AckReason.ARMED: "armed: disarm before calibrating",
+    AckReason.THRUST_TOO_HIGH: "thrust above the arming limit; send idle thrust first",
+    AckReason.ALREADY_ARMED: "already armed",
+    AckReason.UNKNOWN_COMMAND: "unknown command",
+    AckReason.OTHER: "refused for a reason the wire cannot carry; see the vehicle's log",
+}
+
+
 @dataclass(frozen=True)
 class CommandAck:
     kind: CommandKind
-    seq: int
+    seq: int  # seq of the command acknowledged
     accepted: bool
-    reason: str = ""
+    reason: str = ""  # free text (on the v2 wire only `reason_code` travels)
+    reason_code: AckReason | None = None  # None: the v2 encoder classifies `reason`
+
+
+class VehicleMode(enum.IntEnum):
+    """Autopilot mode as carried by telemetry (names match firmware_emu's `Mode`)."""
+
+    CALIBRATING = 0
+    DISARMED = 1
+    ARMED = 2
+
+
+class Failsafe(enum.IntEnum):
+    """Link-loss failsafe stage as carried by telemetry (names match `FailsafeStage`)."""
+
+    NONE = 0
+    LEVEL_DESCEND = 1
+    MOTORS_OFF = 2
+
+
+@dataclass(frozen=True)
+class Heartbeat:
+    """Liveness beacon ("I am alive"), sent both ways about once a second."""
+
+    uptime_s: float  # sender's clock since its start [s] (ms on the wire)
+    protocol_version: int = 2
+    seq: int = 0
+
+
+@dataclass(frozen=True)
+class Telemetry:
+    """Vehicle → ground status, mirroring firmware_emu's `AutopilotStatus` plus link counters.
+
+    Angles IMU frame [rad], rates [rad/s], pulses [µs], times on the vehicle's clock [s].
+    """
+
+    t: float  # vehicle clock when the snapshot was taken [s]
+    mode: VehicleMode
+    led_on: bool
+    calibration_remaining_s: float  # [s]
+    armed: bool
+    failsafe: Failsafe
+    attitude: tuple[float, float, float]  # (roll, pitch, yaw) estimate [rad]
+    rates: tuple[float, float, float]  # calibrated (p, q, r) [rad/s]
+    pulses_us: tuple[float, float, float, float]  # last motor outputs [µs]
+    loop_rate_hz: float  # control-loop iterations per second, measured [Hz]
+    frames_good: int  # setpoint-direction frames decoded (wraps at 2^16 on the wire)
+    frames_bad: int  # frames rejected (bad CRC/length/id/range; wraps at 2^16)
+    bytes_skipped: int  # bytes discarded while hunting for frames (wraps at 2^16)
+    last_seq: int | None  # seq of the last setpoint applied; None before the first
+    last_seq_t: float | None  # vehicle clock when it was applied [s]
+    seq: int = 0  # telemetry frame counter

@@ -1,0 +1,166 @@
+"""v2 streaming decoder: an explicit byte-at-a-time state machine, written to be ported to C.
+
+Memory is two fixed buffers of MAX_FRAME bytes: ``frame`` (the candidate being collected, from
+its sync byte on) and ``replay`` (bytes to re-scan after a rejected candidate). States:
+
+    HUNT  wait for 0xA5 (other bytes: bytes_skipped += 1)
+    LEN   length byte; > MAX_PAYLOAD → oversize, reject
+    ID    id byte; a known id with a length other than its own → bad_length, reject
+    BODY  seq, payload and CRC; when len + 6 bytes are in: check the CRC (bad → bad_crc,
+          reject), then the id (unknown → unknown_id; other side's → unexpected_id), then
+          the field ranges (implausible), else emit the message
+
+"Reject" = resynchronise: the candidate's sync byte is skipped and every byte after it is
+re-scanned (the rest of the frame buffer, then whatever was still waiting in ``replay``), so a
+corrupted or truncated frame never hides the intact frame behind it. An intact frame that is
+only unwanted (unknown id, other side, out of range) is consumed, not re-scanned. Each
+rejection drops at least one byte for good, so the machine never loops; ``feed`` never raises.
+
+C port: ``while (ri < rn || have_input) { b = ri < rn ? replay[ri++] : read(); step(b); }``,
+and a rejection does ``memmove(replay, frame + 1, n - 1)`` followed by the unread replay tail.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Collection, Sequence
+
+from groundstation.protocol.counters import ParserCounters
+from groundstation.protocol.crc import crc16
+from groundstation.protocol.v2 import (
+    MAX_FRAME,
+    MAX_PAYLOAD,
+    OVERHEAD,
+    PAYLOAD_LEN,
+    SYNC,
+    Message,
+    MsgId,
+    decode_payload,
+)
+
+GROUND_RECEIVES = frozenset({MsgId.TELEMETRY, MsgId.ACK, MsgId.HEARTBEAT})
+VEHICLE_RECEIVES = frozenset({MsgId.SETPOINT, MsgId.COMMAND, MsgId.HEARTBEAT})
+
+
+class State(enum.IntEnum):
+    HUNT = 0
+    LEN = 1
+    ID = 2
+    BODY = 3
+
+
+class V2Decoder:
+    """Bytes in any chunking → v2 messages; counts every error (``counters``).
+
+    ``accept``: the message ids this side takes (default: all); see `ground_decoder` and
+    `vehicle_decoder`.
+    """
+
+    def __init__(self, accept: Collection[int] | None = None) -> None:
+        self.accept = frozenset(MsgId) if accept is None else frozenset(int(i) for i in accept)
+        self.counters = ParserCounters()
+        self._frame = bytearray(MAX_FRAME)
+        self._n = 0  # bytes in _frame
+        self._total = 0  # expected frame length once LEN is known
+        self._replay = bytearray(MAX_FRAME)
+        self._ri = 0  # next replay byte
+        self._rn = 0  # replay bytes held
+        self.state = State.HUNT
+        self._out: list[Message] = []
+
+    @property
+    def pending(self) -> int:
+        """Bytes held (partial frame plus bytes waiting to be re-scanned); <= 2·MAX_FRAME."""
+        return self._n + self._rn - self._ri
+
+    def reset(self) -> None:
+        """Forget any partial frame (counters are kept)."""
+        self._n = self._ri = self._rn = 0
+        self.state = State.HUNT
+
+    def feed(self, data: bytes | bytearray | memoryview) -> Sequence[Message]:
+        """Decode ``data``; returns the messages completed by it (possibly none)."""
+        self._out = []
+        self.counters.bytes_in += len(data)
+        for b in bytes(data):
+            self._step(b)
+            while self._ri < self._rn:
+                c = self._replay[self._ri]
+                self._ri += 1
+                self._step(c)
+        out, self._out = self._out, []
+        return out
+
+    # ------------------------------------------------------------------ the machine
+    def _step(self, b: int) -> None:
+        st = self.state
+        if st is State.HUNT:
+            if b == SYNC:
+                self._frame[0] = b
+                self._n = 1
+                self.state = State.LEN
+            else:
+                self.counters.bytes_skipped += 1
+            return
+        self._frame[self._n] = b
+        self._n += 1
+        if st is State.LEN:
+            if b > MAX_PAYLOAD:
+                self.counters.oversize += 1
+                self._reject()
+                return
+            self._total = OVERHEAD + b
+            self.state = State.ID
+        elif st is State.ID:
+            expected = PAYLOAD_LEN.get(b)
+            if expected is not None and expected != self._frame[1]:
+                self.counters.bad_length += 1
+                self._reject()
+                return
+            self.state = State.BODY
+        elif self._n == self._total:
+            self._complete()
+
+    def _complete(self) -> None:
+        f = self._frame
+        n = self._n
+        c = self.counters
+        if crc16(f[1 : n - 2]) != f[n - 2] | (f[n - 1] << 8):
+            c.bad_crc += 1
+            self._reject()
+            return
+        msg_id = f[2]
+        self._n = 0
+        self.state = State.HUNT
+        if msg_id not in PAYLOAD_LEN:
+            c.unknown_id += 1
+            return
+        if msg_id not in self.accept:
+            c.unexpected_id += 1
+            return
+        msg = decode_payload(msg_id, f[3], bytes(f[4 : n - 2]))
+        if msg is None:
+            c.implausible += 1
+            return
+        c.frames_ok += 1
+        self._out.append(msg)
+
+    def _reject(self) -> None:
+        """Skip the candidate's sync byte; re-scan the bytes after it, then the unread replay."""
+        tail = self._frame[1 : self._n] + self._replay[self._ri : self._rn]
+        self._replay[: len(tail)] = tail
+        self._ri = 0
+        self._rn = len(tail)
+        self._n = 0
+        self.counters.bytes_skipped += 1
+        self.state = State.HUNT
+
+
+def ground_decoder() -> V2Decoder:
+    """The ground station's decoder: telemetry, acks, heartbeats."""
+    return V2Decoder(GROUND_RECEIVES)
+
+
+def vehicle_decoder() -> V2Decoder:
+    """The vehicle's (firmware twin's) decoder: setpoints, commands, heartbeats."""
+    return V2Decoder(VEHICLE_RECEIVES)
