@@ -98,6 +98,7 @@ SAMPLES: dict[str, dict[str, Any]] = {
         "passed": True,
         "metrics": {"settle_s": 4.2, "saturated_s": 0.3},
     },
+    "quadlink.RawBytes": {"t": 1.25, "n": 3, "hex": "a55aff"},
     "quadlink.LinkStats": {
         "bytes_tx": 100,
         "bytes_rx": 80,

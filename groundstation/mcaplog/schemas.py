@@ -236,6 +236,17 @@ _LINK_STATS = _obj(
     description="Link counters; permissive, extra fields allowed",
 )
 
+_RAW_BYTES = _obj(
+    {
+        "t": _num("[s]"),
+        "n": {"type": "integer", "minimum": 0, "description": "number of bytes"},
+        "hex": {"type": "string", "description": "the bytes, lowercase hex"},
+    },
+    required=["n", "hex"],
+    title="quadlink.RawBytes",
+    description="Raw serial bytes as read or written, for replay and protocol debugging",
+)
+
 SCHEMAS: dict[str, JsonSchema] = {
     "foxglove.PoseInFrame": _POSE_IN_FRAME,
     "foxglove.Log": _LOG,
@@ -247,6 +258,7 @@ SCHEMAS: dict[str, JsonSchema] = {
     "quadlink.AutopilotStatus": _AUTOPILOT_STATUS,
     "quadlink.ScenarioResult": _SCENARIO_RESULT,
     "quadlink.LinkStats": _LINK_STATS,
+    "quadlink.RawBytes": _RAW_BYTES,
 }
 
 

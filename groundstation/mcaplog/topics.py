@@ -33,6 +33,8 @@ VEHICLE_STREAMS: dict[str, str] = {
     "setpoint": "quadlink.Setpoint",  # what was sent on the wire (IMU frame)
     "autopilot": "quadlink.AutopilotStatus",  # telemetry / autopilot state
     "link": "quadlink.LinkStats",  # link counters
+    "serial/rx": "quadlink.RawBytes",  # bytes received on the vehicle's (or station's) port
+    "serial/tx": "quadlink.RawBytes",  # bytes written to it
 }
 
 EVENTS_TOPIC = "/events"
@@ -90,6 +92,8 @@ class VehicleTopics:
     setpoint: str
     autopilot: str
     link: str
+    serial_rx: str
+    serial_tx: str
 
     @classmethod
     def of(cls, vehicle: str) -> VehicleTopics:
