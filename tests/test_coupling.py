@@ -8,18 +8,20 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from firmware_emu.coupling import (
-    DEFAULT_ASSEMBLY,
+from firmware_emu.capture import (
     CaptureFailure,
-    CouplingAssembly,
-    CouplingError,
     RigidState,
     attempt_capture,
     capture_disturbance,
     capture_envelope,
+    momentum_transfer,
+)
+from firmware_emu.coupling import (
+    DEFAULT_ASSEMBLY,
+    CouplingAssembly,
+    CouplingError,
     couple_bodies,
     gravity_moment_about,
-    momentum_transfer,
     rot_z,
     thesis_offset_moment,
 )

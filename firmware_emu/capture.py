@@ -1,0 +1,345 @@
+"""Magnet capture: pull-in disturbance, momentum transfer, capture envelope and attempt.
+
+Thesis 2.3.2 (impact model, eqs. 2.14–2.17); THESIS-NOTES §7. Vehicle 1 is the upper (chase)
+vehicle, vehicle 2 the lower one. The coupled body a successful capture produces is built by
+`firmware_emu.coupling.couple_bodies`. Pure functions and frozen data; SI units; z up.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+import numpy.typing as npt
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from firmware_emu.coupling import (
+    DEFAULT_ASSEMBLY,
+    DEFAULT_LINKAGE_OFFSET_M,
+    HORC_HEIGHT_M,
+    CoupledBody,
+    CouplingAssembly,
+    CouplingError,
+    couple_bodies,
+    vec3,
+)
+from firmware_emu.vehicles import G, VehicleParams
+
+_GAP_TOL_M = 1e-9  # geometric rounding tolerance on the face gap [m]
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """Magnet pull-in of the lower vehicle while the upper holds station (thesis 2.3.2)."""
+
+    captured: bool  # False if the lower was separating fast enough to leave the range
+    v_d_m_s: float  # velocity the magnet adds along the upper's z_b (integration)
+    v_d_work_m_s: float  # the same from work–energy, sqrt(v0² + 2W/m2) − v0
+    impact_speed_m_s: float  # closing speed at contact (integration)
+    time_to_contact_s: float
+    v_d_inertial_m_s: tuple[float, float, float]  # thesis 2.17: R [0, 0, v_d]
+
+
+def capture_disturbance(
+    assembly: CouplingAssembly,
+    lower_mass_kg: float,
+    upper_attitude: npt.ArrayLike | None = None,
+    gap_m: float | None = None,
+    closing_speed_m_s: float = 0.0,
+) -> Disturbance:
+    """Secondary simulation ``m2 δ̈ = −F(δ)`` from ``gap_m`` (default: the range) to contact.
+
+    As the thesis assumes, the lower's thrust balances its weight and the upper holds station, so
+    the only net force on the lower is the magnet's, along the upper's z_b. ``closing_speed_m_s``
+    is the lower's speed toward the upper at the start (negative: separating). The thesis adds the
+    magnet's velocity linearly (2.16, ``V2 = v2 + v_d``); in 1-D that is exact if
+    ``v_d = v_impact − v0``. Integrated with solve_ivp (RK45, rtol 1e-10); cross-checked with
+    work–energy. ``lower_mass_kg`` should include the lower's assembly.
+    """
+    g0 = assembly.range_m if gap_m is None else gap_m
+    if 0.0 < g0 - assembly.range_m <= _GAP_TOL_M:
+        g0 = assembly.range_m  # rounding of the caller's geometry
+    if not 0.0 <= g0 <= assembly.range_m:
+        raise CouplingError(f"gap {g0} m is outside the magnet's range 0..{assembly.range_m} m")
+    m2 = lower_mass_kg
+    v0 = closing_speed_m_s
+    R = np.eye(3) if upper_attitude is None else np.asarray(upper_attitude, dtype=float)
+
+    def rhs(_t: float, y: np.ndarray) -> list[float]:
+        return [float(y[1]), -assembly.magnet_force(float(y[0])) / m2]
+
+    def contact(_t: float, y: np.ndarray) -> float:
+        return float(y[0])
+
+    def escape(_t: float, y: np.ndarray) -> float:
+        return float(y[0]) - assembly.range_m - 1e-9
+
+    contact.terminal, contact.direction = True, -1  # type: ignore[attr-defined]
+    escape.terminal, escape.direction = True, 1  # type: ignore[attr-defined]
+    sol = solve_ivp(
+        rhs,
+        (0.0, 30.0),
+        [g0, -v0],
+        events=(contact, escape),
+        rtol=1e-10,
+        atol=1e-12,
+        max_step=1e-3,
+    )
+    if len(sol.t_events[0]) == 0:
+        return Disturbance(False, 0.0, 0.0, 0.0, math.inf, (0.0, 0.0, 0.0))
+    v_imp = float(-sol.y_events[0][0][1])
+    # work–energy: ½ m2 v_imp² = ½ m2 v0² + ∫₀^δ F (holds for a separating start too, if captured)
+    v_imp_work = math.sqrt(v0 * v0 + 2.0 * assembly.magnet_work(g0) / m2)
+    v_d = v_imp - v0
+    return Disturbance(
+        captured=True,
+        v_d_m_s=v_d,
+        v_d_work_m_s=v_imp_work - v0,
+        impact_speed_m_s=v_imp,
+        time_to_contact_s=float(sol.t_events[0][0]),
+        v_d_inertial_m_s=vec3(R @ np.array([0.0, 0.0, v_d])),
+    )
+
+
+def momentum_transfer(
+    m1: float, V1: npt.ArrayLike, m2: float, v2: npt.ArrayLike, v_d_inertial: npt.ArrayLike
+) -> np.ndarray:
+    """Thesis 2.15–2.16: ``m1 V1 + m2 (v2 + v_d) = (m1 + m2) V3`` → V3 [m/s], inertial.
+
+    Use group masses (vehicle + assembly) so the coupled body's mass is m1 + m2. Momentum is not
+    strictly conserved under the thesis's assumption that the upper holds station while pulled
+    (its thrust supplies the impulse); the formula is the thesis's and is kept as such.
+    """
+    V1a, v2a, vda = (np.asarray(x, dtype=float) for x in (V1, v2, v_d_inertial))
+    return (m1 * V1a + m2 * (v2a + vda)) / (m1 + m2)
+
+
+# ---------------------------------------------------------------------------
+# Capture envelope and capture attempt
+
+
+@dataclass(frozen=True)
+class CaptureEnvelope:
+    """Limits within which the magnets capture and hold (derived in `capture_envelope`)."""
+
+    range_m: float  # face gap at which the pull starts
+    lateral_max_m: float  # magnet-axis miss distance at contact
+    tilt_max_rad: float  # angle between the two vehicles' z axes
+    impact_speed_max_m_s: float  # closing speed at contact above which they bounce apart
+    closing_speed_max_m_s: float  # the same expressed as approach speed at the range
+    hold_force_n: float  # pull the contact must still give: hold_safety × lower weight
+
+
+def capture_envelope(
+    assembly: CouplingAssembly,
+    lower_mass_kg: float,
+    restitution: float = 0.5,
+    hold_safety: float = 2.0,
+) -> CaptureEnvelope:
+    """Capture limits from the magnet geometry and the lower's weight (no landing guides).
+
+    * Hold criterion: after contact the magnets must hold the lower as dead weight with margin,
+      ``pull ≥ hold_safety × m2 g`` (2: one extra g for manoeuvres; estimate).
+    * Lateral: pull ∝ overlapping face area (`CouplingAssembly.holding_force`); the largest miss
+      meeting the hold criterion (≈ 1.06 magnet radii, 15 mm, for a 0.57 kg lower).
+    * Tilt: tilted faces meet at one edge with a mean gap ``r_magnet · sin β``; the pull at that gap
+      must meet the hold criterion to lift the lower flush, ``F(r sin β) ≥ hold`` (≈ 11°).
+    * Speed: the lower rebounds at ``e · v_impact`` (restitution e = 0.5, estimate for magnets on
+      fibreglass plates with flexible rods) and escapes the well if that exceeds
+      ``sqrt(2 W(range)/m2)`` (well depth W, upper holding station): ``v_impact ≤ v_esc / e``.
+    """
+    weight = lower_mass_kg * G
+    hold = hold_safety * weight
+    Fc = assembly.pull_at_contact_n
+    if Fc <= hold:
+        raise CouplingError(
+            f"magnet pull {Fc:.1f} N cannot hold {hold_safety} × the lower's weight "
+            f"{weight:.1f} N; "
+            "use a stronger magnet or a lighter lower vehicle"
+        )
+    lateral = brentq(lambda d: assembly.holding_force(d) - hold, 0.0, assembly.magnet_diameter_m)
+    gap = assembly.softening_m * (math.sqrt(Fc / hold) - 1.0)
+    tilt = math.asin(min(1.0, gap / (0.5 * assembly.magnet_diameter_m)))
+    v_esc = math.sqrt(2.0 * assembly.magnet_work(assembly.range_m) / lower_mass_kg)
+    v_imp = v_esc / restitution
+    return CaptureEnvelope(
+        range_m=assembly.range_m,
+        lateral_max_m=float(lateral),
+        tilt_max_rad=tilt,
+        impact_speed_max_m_s=v_imp,
+        closing_speed_max_m_s=math.sqrt(max(0.0, v_imp * v_imp - v_esc * v_esc)),
+        hold_force_n=hold,
+    )
+
+
+class CaptureFailure(Enum):
+    OUT_OF_RANGE = "faces farther apart than the magnet's range"
+    WRONG_SIDE = "lower's magnet is above the upper's (gap < 0)"
+    TILT = "relative tilt too large to seat the faces"
+    LATERAL_MISS = "magnet axes too far apart"
+    LATERAL_DRIFT = "lateral relative speed carries the magnets apart during pull-in"
+    ESCAPED = "separating too fast: the lower leaves the magnet's range"
+    BOUNCE = "closing too fast: the lower bounces out of the magnet's well"
+
+
+@dataclass(frozen=True, eq=False)
+class RigidState:
+    """Position [m], velocity [m/s] (inertial) and body→inertial rotation of one vehicle's CG."""
+
+    position_m: np.ndarray
+    velocity_m_s: np.ndarray
+    attitude: np.ndarray
+
+    @staticmethod
+    def of(position: npt.ArrayLike, velocity: npt.ArrayLike, attitude: npt.ArrayLike) -> RigidState:
+        return RigidState(
+            np.asarray(position, dtype=float).reshape(3),
+            np.asarray(velocity, dtype=float).reshape(3),
+            np.asarray(attitude, dtype=float).reshape(3, 3),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class CaptureResult:
+    """Outcome of `attempt_capture`; metrics are filled whether or not it succeeded."""
+
+    success: bool
+    reason: CaptureFailure | None
+    message: str
+    gap_m: float  # face gap along the upper's z_b
+    miss_m: float  # magnet-axis lateral distance now
+    final_miss_m: float  # ... at contact, after drifting for the pull-in time (nan if none)
+    relative_speed_m_s: float  # |v2 − v1|
+    closing_speed_m_s: float  # (v2 − v1) along the upper's z_b, positive closing
+    lateral_speed_m_s: float
+    tilt_rad: float
+    relative_yaw_rad: float  # lower's yaw relative to the upper's body axes
+    envelope: CaptureEnvelope
+    disturbance: Disturbance | None
+    v3_m_s: np.ndarray | None  # initial velocity of the coupled body (combined CG)
+    position_m: np.ndarray | None  # initial position of the combined CG (upper holds station)
+    coupled: CoupledBody | None
+
+
+def attempt_capture(
+    upper: VehicleParams,
+    lower: VehicleParams,
+    upper_state: RigidState,
+    lower_state: RigidState,
+    *,
+    offset_m: float = DEFAULT_LINKAGE_OFFSET_M,
+    assembly: CouplingAssembly = DEFAULT_ASSEMBLY,
+    lower_active: bool = True,
+    vehicle_height_m: float = HORC_HEIGHT_M,
+    restitution: float = 0.5,
+    hold_safety: float = 2.0,
+) -> CaptureResult:
+    """Decide whether the magnets capture now and, if so, the coupled body and its initial state.
+
+    Magnet faces sit ``offset_m/2`` below the upper's CG and above the lower's, on their z axes.
+    Measured in the upper's body frame: gap, miss, relative velocity, tilt and relative yaw. Checks
+    in order: range/side, tilt, miss, then the pull-in (`capture_disturbance`) for escape, bounce
+    and lateral drift (``miss + v_lat · t_contact``). On success the lower seats concentrically
+    (the discs self-centre; a residual offset within the limit is neglected) at the measured
+    relative yaw; the coupled body starts at the upper's attitude, with its CG placed by the
+    station-holding upper and velocity V3 from `momentum_transfer` (group masses). Angular
+    momentum is not transferred: the caller chooses the coupled body's initial rates.
+    """
+    R1, R2 = upper_state.attitude, lower_state.attitude
+    m1 = upper.mass_kg + assembly.mass_kg
+    m2 = lower.mass_kg + assembly.mass_kg
+    env = capture_envelope(assembly, m2, restitution, hold_safety)
+    f1 = upper_state.position_m + R1 @ np.array([0.0, 0.0, -0.5 * offset_m])
+    f2 = lower_state.position_m + R2 @ np.array([0.0, 0.0, 0.5 * offset_m])
+    d = R1.T @ (f2 - f1)
+    gap = float(-d[2])
+    miss_vec = d[:2]
+    v_rel = R1.T @ (lower_state.velocity_m_s - upper_state.velocity_m_s)
+    M = R1.T @ R2
+    tilt = math.acos(max(-1.0, min(1.0, float(M[2, 2]))))
+    yaw = math.atan2(float(M[1, 0]), float(M[0, 0]))
+    metrics = {
+        "gap_m": gap,
+        "miss_m": float(np.hypot(*miss_vec)),
+        "relative_speed_m_s": float(np.linalg.norm(v_rel)),
+        "closing_speed_m_s": float(v_rel[2]),
+        "lateral_speed_m_s": float(np.hypot(v_rel[0], v_rel[1])),
+        "tilt_rad": tilt,
+        "relative_yaw_rad": yaw,
+    }
+
+    def fail(
+        reason: CaptureFailure,
+        detail: str,
+        dist: Disturbance | None = None,
+        final_miss: float = math.nan,
+    ) -> CaptureResult:
+        return CaptureResult(
+            False,
+            reason,
+            f"{reason.value}: {detail}",
+            final_miss_m=final_miss,
+            envelope=env,
+            disturbance=dist,
+            v3_m_s=None,
+            position_m=None,
+            coupled=None,
+            **metrics,
+        )
+
+    if gap > env.range_m + _GAP_TOL_M:
+        return fail(
+            CaptureFailure.OUT_OF_RANGE, f"gap {gap * 1e3:.1f} mm > {env.range_m * 1e3:.0f} mm"
+        )
+    if gap < 0.0:
+        return fail(CaptureFailure.WRONG_SIDE, f"gap {gap * 1e3:.1f} mm")
+    if tilt > env.tilt_max_rad:
+        return fail(
+            CaptureFailure.TILT,
+            f"{math.degrees(tilt):.1f}° > {math.degrees(env.tilt_max_rad):.1f}°",
+        )
+    if metrics["miss_m"] > env.lateral_max_m:
+        return fail(
+            CaptureFailure.LATERAL_MISS,
+            f"{metrics['miss_m'] * 1e3:.1f} mm > {env.lateral_max_m * 1e3:.1f} mm",
+        )
+    dist = capture_disturbance(assembly, m2, R1, gap, float(v_rel[2]))
+    if not dist.captured:
+        return fail(CaptureFailure.ESCAPED, f"closing speed {v_rel[2]:.2f} m/s", dist)
+    final_miss = float(np.hypot(*(miss_vec + v_rel[:2] * dist.time_to_contact_s)))
+    if dist.impact_speed_m_s > env.impact_speed_max_m_s:
+        return fail(
+            CaptureFailure.BOUNCE,
+            f"impact {dist.impact_speed_m_s:.2f} m/s > {env.impact_speed_max_m_s:.2f} m/s",
+            dist,
+            final_miss,
+        )
+    if final_miss > env.lateral_max_m:
+        return fail(
+            CaptureFailure.LATERAL_DRIFT,
+            f"{final_miss * 1e3:.1f} mm at contact > {env.lateral_max_m * 1e3:.1f} mm",
+            dist,
+            final_miss,
+        )
+    body = couple_bodies(
+        upper, lower, offset_m, yaw, lower_active, assembly, vehicle_height_m=vehicle_height_m
+    )
+    v3 = momentum_transfer(
+        m1, upper_state.velocity_m_s, m2, lower_state.velocity_m_s, dist.v_d_inertial_m_s
+    )
+    p_c = upper_state.position_m - R1 @ np.asarray(body.upper.cg_offset_m)
+    return CaptureResult(
+        True,
+        None,
+        "captured",
+        final_miss_m=final_miss,
+        envelope=env,
+        disturbance=dist,
+        v3_m_s=v3,
+        position_m=p_c,
+        coupled=body,
+        **metrics,
+    )
