@@ -122,6 +122,26 @@ def _sim_closed_loop(args: argparse.Namespace, out: Path, csv_path: Path, png: P
     return run.result.passed
 
 
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from firmware_emu.serve import DEFAULT_LINK_DIR, DEFAULT_MOCAP_PORT, ServeOptions, serve
+
+    opts = ServeOptions(
+        vehicles=args.vehicles,
+        protocol=args.protocol,
+        link=args.link,
+        baud=args.baud,
+        devices=list(args.device),
+        scenario=args.scenario,
+        calibration_s=args.calibration_s,
+        link_dir=Path(args.link_dir) if args.link_dir else DEFAULT_LINK_DIR,
+        mocap_port=args.mocap_port or DEFAULT_MOCAP_PORT,
+        log=Path(args.log) if args.log else None,
+        seed=args.seed,
+        duration_s=args.duration,
+    )
+    return serve(opts)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="firmware-emu",
@@ -145,6 +165,44 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_sim)
+    v = sub.add_parser("serve", help="run the vehicles in real time behind virtual serial ports")
+    v.add_argument("--vehicles", type=int, default=1)
+    v.add_argument("--protocol", choices=["v1", "v2"], default="v2")
+    v.add_argument(
+        "--link",
+        choices=["node-to-node", "broadcast", "perfect"],
+        default="node-to-node",
+        help="XBee link model preset",
+    )
+    v.add_argument("--baud", type=int, default=19200)
+    v.add_argument(
+        "--device",
+        action="append",
+        default=[],
+        help="serve on this serial device instead of a pty (once per vehicle)",
+    )
+    v.add_argument(
+        "--scenario",
+        default=None,
+        choices=[n for n in scenario_names() if n != "luukkonen2011"],
+        help="place the vehicles as this scenario does",
+    )
+    v.add_argument(
+        "--calibration-s",
+        type=float,
+        default=40.0,
+        help="IMU calibration delay after boot (default 40 s, as the thesis)",
+    )
+    v.add_argument(
+        "--link-dir",
+        default=None,
+        help="folder for stable per-vehicle symlinks (default /tmp/quadlink-emu)",
+    )
+    v.add_argument("--mocap-port", type=int, default=None, help="UDP port for motion capture")
+    v.add_argument("--log", default=None, help="MCAP path (default logs/emu-TIME.mcap)")
+    v.add_argument("--seed", type=int, default=0)
+    v.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    v.set_defaults(func=_cmd_serve)
     return p
 
 

@@ -1,0 +1,251 @@
+"""`firmware-emu serve`: the world in real time, one virtual serial port per vehicle.
+
+A thin shell around the same cores the lockstep runner uses (World, Firmware, LinkModel):
+it owns the clock, the ptys (or real serial devices), the motion-capture UDP socket and the
+MCAP log; it decides nothing. Each 5 ms tick:
+
+  port bytes → uplink LinkModel → Firmware.receive (parser → autopilot) → acks ┐
+  Firmware.outgoing (telemetry 10 Hz, heartbeat 1 Hz) ─────────────────────────┴→ downlink
+  World.step (IMU → autopilot → pulses → plant at 1 kHz) → downlink bytes → port
+
+Motion capture (ATT_POS_MOCAP) goes out at 100 Hz to a loopback UDP port. SIGINT/SIGTERM stop
+the loop; the log is closed and the symlinks removed on the way out.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import socket
+import sys
+import time
+import tty
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from firmware_emu.autopilot import autopilot_params_for
+from firmware_emu.firmware import Firmware, FirmwareConfig
+from firmware_emu.imu import ImuParams
+from firmware_emu.link_model import PRESETS, LinkModel
+from firmware_emu.scenarios import get_scenario
+from firmware_emu.servelog import ServeLog
+from firmware_emu.simlog import ns
+from firmware_emu.vehicles import HORC250
+from firmware_emu.world import World, WorldConfig
+from groundstation.mocap.mavlink import MocapEncoder
+
+DEFAULT_MOCAP_PORT = 14560
+DEFAULT_LINK_DIR = Path("/tmp/quadlink-emu")
+
+
+@dataclass
+class ServeOptions:
+    vehicles: int = 1
+    protocol: str = "v2"
+    link: str = "node-to-node"
+    baud: int = 19200
+    devices: list[str] = field(default_factory=list)
+    scenario: str | None = None
+    calibration_s: float = 40.0
+    link_dir: Path = DEFAULT_LINK_DIR
+    mocap_host: str = "127.0.0.1"
+    mocap_port: int = DEFAULT_MOCAP_PORT
+    log: Path | None = None
+    seed: int = 0
+    duration_s: float | None = None  # stop by itself after this long (tests, benchmarks)
+
+
+class Port:
+    """One vehicle's end of the serial line: a pty we create, or a real device."""
+
+    def __init__(self, name: str, device: str | None, baud: int, link_dir: Path) -> None:
+        self.name = name
+        self.serial: Any = None
+        self.symlink: Path | None = None
+        self.dropped = 0
+        if device is None:
+            master, slave = os.openpty()
+            tty.setraw(slave)
+            os.set_blocking(master, False)
+            self.fd = master
+            self._slave = slave  # kept open: reads on the master never see EIO
+            self.path = os.ttyname(slave)
+            link_dir.mkdir(parents=True, exist_ok=True)
+            link = link_dir / name
+            with contextlib.suppress(FileNotFoundError):
+                link.unlink()
+            link.symlink_to(self.path)
+            self.symlink = link
+        else:
+            import serial
+
+            self.serial = serial.serial_for_url(device, baudrate=baud, timeout=0)
+            self.fd = -1
+            self._slave = -1
+            self.path = device
+
+    def read(self) -> bytes:
+        if self.serial is not None:
+            return bytes(self.serial.read(4096))
+        try:
+            return os.read(self.fd, 4096)
+        except (BlockingIOError, InterruptedError):
+            return b""
+
+    def write(self, data: bytes) -> None:
+        if not data:
+            return
+        if self.serial is not None:
+            self.serial.write(data)
+            return
+        try:
+            n = os.write(self.fd, data)
+            self.dropped += len(data) - n
+        except BlockingIOError:  # nobody is reading: a serial line drops it too
+            self.dropped += len(data)
+
+    def close(self) -> None:
+        if self.serial is not None:
+            self.serial.close()
+        else:
+            for fd in (self.fd, self._slave):
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+        if self.symlink is not None:
+            with contextlib.suppress(FileNotFoundError):
+                self.symlink.unlink()
+
+
+class _Stop:
+    def __init__(self) -> None:
+        self.flag = False
+
+    def __call__(self, signum: int, frame: object) -> None:
+        self.flag = True
+
+
+def serve(opts: ServeOptions) -> int:
+    """Run until a signal (or ``duration_s``); returns the exit status."""
+    rng = np.random.default_rng(opts.seed)
+    world = World(WorldConfig(), rng)
+    spec = get_scenario(opts.scenario) if opts.scenario else None
+    setups = (
+        [(v.name, v.params, v.start, v.yaw) for v in spec.vehicles]
+        if spec is not None
+        else [(f"quad{i + 1}", HORC250, (0.0, 1.5 * i, 0.0), 0.0) for i in range(opts.vehicles)]
+    )
+    if opts.devices and len(opts.devices) != len(setups):
+        print(f"firmware-emu: {len(setups)} vehicles but {len(opts.devices)} --device given",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    imu = spec.imu if spec is not None else ImuParams()
+    preset = PRESETS[opts.link]
+    from dataclasses import replace
+
+    link_params = replace(preset, baud=opts.baud)
+    fws: dict[str, Firmware] = {}
+    ports: dict[str, Port] = {}
+    up: dict[str, LinkModel] = {}
+    down: dict[str, LinkModel] = {}
+    mocap: dict[str, MocapEncoder] = {}
+    for i, (name, params, start, yaw) in enumerate(setups):
+        ap = autopilot_params_for(params, calibration_delay_s=opts.calibration_s)
+        v = world.add_vehicle(name, params, start, yaw, imu, ap)
+        fws[name] = Firmware(v.autopilot, FirmwareConfig(protocol=opts.protocol))
+        up[name] = LinkModel(link_params, rng.spawn(1)[0])
+        down[name] = LinkModel(link_params, rng.spawn(1)[0])
+        dev = opts.devices[i] if opts.devices else None
+        ports[name] = Port(name, dev, opts.baud, opts.link_dir)
+        mocap[name] = MocapEncoder(i + 1)
+    log_path = opts.log or Path("logs") / time.strftime("emu-%Y%m%d-%H%M%S.mcap")
+    log = ServeLog(log_path, metadata={"source": "firmware-emu serve", "protocol": opts.protocol,
+                                     "link": opts.link, "seed": str(opts.seed)})  # fmt: skip
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    mocap_addr = (opts.mocap_host, opts.mocap_port)
+    for name, p in ports.items():
+        link = f" -> {p.symlink}" if p.symlink else ""
+        print(f"{name} {p.path}{link}")
+    print(f"mocap udp://{opts.mocap_host}:{opts.mocap_port} (MAVLink ATT_POS_MOCAP)")
+    print(f"log {log_path}")
+    print("ready", flush=True)
+    stop = _Stop()
+    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    dt = world.config.ll_dt
+    periods: list[float] = []
+    overruns = 0
+    t_wall0 = time.monotonic()
+    k = 0
+    try:
+        while not stop.flag:
+            t = world.t
+            if opts.duration_s is not None and t >= opts.duration_s:
+                break
+            for name, fw in fws.items():
+                rx = ports[name].read()
+                if rx:
+                    up[name].send(t, rx)
+                    log.raw(t, name, "rx", rx)
+                data = up[name].receive(t)
+                reply = fw.receive(t, data) if data else b""
+                reply += fw.outgoing(t)
+                if reply:
+                    down[name].send(t, reply)
+            world.step()
+            k += 1
+            for name in fws:
+                tx = down[name].receive(world.t)
+                if tx:
+                    ports[name].write(tx)
+                    log.raw(world.t, name, "tx", tx)
+            if k % 2 == 0:  # 100 Hz: motion capture and the truth log
+                for name, v in world.vehicles.items():
+                    y = v.state
+                    pkt = mocap[name].encode(world.t, (y[0], y[1], y[2]), y[6], y[7], y[8])
+                    with contextlib.suppress(OSError):
+                        sock.sendto(pkt, mocap_addr)
+                    log.vehicle_sample(world.t, name, v)
+            if k % 20 == 0:
+                for name, v in world.vehicles.items():
+                    log.autopilot_status(world.t, name, v.autopilot.status(world.t))
+            if k % 200 == 0:
+                for name, fw in fws.items():
+                    log.link_stats(world.t, name, fw.counters, up[name].stats,
+                                   down[name].stats, ports[name].dropped)  # fmt: skip
+            # real-time pacing: world time follows the wall clock
+            due = t_wall0 + k * dt
+            now = time.monotonic()
+            if now < due:
+                time.sleep(due - now)
+            elif now - due > 0.25:  # far behind (a stall): resynchronise, do not burst
+                overruns += 1
+                t_wall0 = now - k * dt
+            periods.append(time.monotonic())
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        for p in ports.values():
+            p.close()
+        sock.close()
+        if len(periods) > 2:
+            err = np.abs(np.diff(np.array(periods)) - dt) * 1e3
+            msg = (f"loop period error p50 {np.percentile(err, 50):.3f} ms, "
+                   f"p99 {np.percentile(err, 99):.3f} ms over {len(err)} ticks, "
+                   f"{overruns} resyncs")  # fmt: skip
+            log.event(world.t, msg)
+            print(msg, flush=True)
+        log.close()
+        print(f"stopped at t = {world.t:.2f} s; log {log_path}", flush=True)
+    return 0
+
+
+def period_stats(ticks: list[float], dt: float) -> tuple[float, float]:
+    """(p50, p99) of |period − dt| [s] from tick timestamps [s]."""
+    err = np.abs(np.diff(np.asarray(ticks)) - dt)
+    return float(np.percentile(err, 50)), float(np.percentile(err, 99))
+
+
+__all__ = ["DEFAULT_LINK_DIR", "DEFAULT_MOCAP_PORT", "ServeOptions", "ns", "period_stats", "serve"]
