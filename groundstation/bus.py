@@ -1,0 +1,141 @@
+"""What flows between the ground station's runtime (the high-level loop) and its UI.
+
+The runtime runs in its own process so that drawing never disturbs the 20 Hz loop. It sends
+`Snapshot`s (state down, ~10 Hz) and `EventRecord`s; the UI sends `UiRequest`s (messages up).
+Everything here is a frozen, picklable dataclass with SI units inside and the unit in the name
+where it is not SI; the UI converts to degrees for display.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+# --------------------------------------------------------------------------- state down
+@dataclass(frozen=True)
+class LinkView:
+    """One vehicle's serial link as the station sees it."""
+
+    url: str  # what serial_for_url was given (/dev/pts/3, socket://…, loop://)
+    state: str  # "connected" | "connecting" | "lost"
+    protocol: str  # "v1" | "v2"
+    rx_frames_per_s: float
+    tx_frames_per_s: float
+    bad_frames: int  # frames the station's decoder rejected
+    vehicle_bad_frames: int | None  # what the vehicle reports (telemetry), None for v1
+    latency_p50_s: float | None  # set point sent → applied (seq echoed in telemetry)
+    latency_p99_s: float | None
+    rx_bytes_per_s: float
+    tx_bytes_per_s: float
+    budget_bytes_per_s: float  # baud / 10
+    reconnects: int = 0
+
+
+@dataclass(frozen=True)
+class VehicleView:
+    """Everything the operator sees of one vehicle."""
+
+    name: str
+    station_mode: str  # idle | hold | goto | land | intercept | coupled
+    link: LinkView
+    # from telemetry (None until the first frame, or with protocol v1)
+    vehicle_mode: str | None  # CALIBRATING | DISARMED | ARMED
+    led_on: bool | None
+    calibration_remaining_s: float | None
+    armed: bool | None
+    failsafe: str | None  # NONE | LEVEL_DESCEND | MOTORS_OFF
+    attitude_reported: tuple[float, float, float] | None  # IMU frame [rad]
+    pulses_us: tuple[float, ...] | None
+    telemetry_age_s: float | None
+    # from motion capture and the controller
+    position: tuple[float, float, float] | None  # [m]
+    velocity: tuple[float, float, float] | None  # [m/s]
+    yaw: float | None  # [rad]
+    position_sp: tuple[float, float, float]  # applied set point [m]
+    yaw_sp: float  # [rad]
+    attitude_cmd: tuple[float, float, float] | None  # IMU frame [rad], last sent
+    thrust_cmd_n: float | None
+    thrust_cmd_us: float | None
+    saturated: bool = False
+    mocap_age_s: float | None = None
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    t: float  # runtime clock [s] since it started
+    vehicles: tuple[VehicleView, ...]
+    hl_rate_hz: float
+    hl_period_error_p50_s: float | None = None
+    hl_period_error_p99_s: float | None = None
+    scenario: str | None = None
+    gains: dict[str, dict[str, tuple[float, float, float]]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class EventRecord:
+    t: float
+    level: str  # "info" | "warning" | "error"
+    message: str
+
+
+# --------------------------------------------------------------------------- requests up
+@dataclass(frozen=True)
+class SetTarget:
+    """Apply a set point (the "Update set points" button): validated by the runtime."""
+
+    vehicle: str
+    position: tuple[float, float, float]  # [m]
+    yaw: float = 0.0  # [rad]
+
+
+@dataclass(frozen=True)
+class VehicleAction:
+    vehicle: str  # or "*" for every vehicle
+    action: str  # "arm" | "disarm" | "hold" | "land" | "kill" | "idle" | "calibrate"
+
+
+@dataclass(frozen=True)
+class SetGains:
+    vehicle: str
+    kp: tuple[float, float, float]
+    kd: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class StartScenario:
+    name: str  # "static-coupling" | "intercept"
+
+
+@dataclass(frozen=True)
+class Shutdown:
+    pass
+
+
+UiRequest = SetTarget | VehicleAction | SetGains | StartScenario | Shutdown
+
+
+@dataclass(frozen=True)
+class RequestResult:
+    """The runtime's answer to a request: refused requests say why."""
+
+    request: UiRequest
+    ok: bool
+    message: str = ""
+
+
+# --------------------------------------------------------------------------- the handle
+class RuntimeClient:
+    """What the UI holds: a handle on a runtime (usually in another process).
+
+    Implementations: `groundstation.runtime.RuntimeProcess` (live, a child process joined by a
+    multiprocessing pipe) and, later, a log replayer. `poll()` never blocks.
+    """
+
+    def send(self, request: UiRequest) -> None:
+        raise NotImplementedError
+
+    def poll(self) -> list[Snapshot | EventRecord | RequestResult]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        raise NotImplementedError
