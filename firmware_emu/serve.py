@@ -28,13 +28,14 @@ from typing import Any
 import numpy as np
 
 from firmware_emu.autopilot import autopilot_params_for
+from firmware_emu.dynamics import Plant
 from firmware_emu.firmware import Firmware, FirmwareConfig
 from firmware_emu.imu import ImuParams
 from firmware_emu.link_model import PRESETS, LinkModel
 from firmware_emu.scenarios import get_scenario
 from firmware_emu.servelog import ServeLog
 from firmware_emu.simlog import ns
-from firmware_emu.vehicles import HORC250
+from firmware_emu.vehicles import HORC250, VehicleParams
 from firmware_emu.world import World, WorldConfig
 from groundstation.mocap.mavlink import MocapEncoder
 
@@ -172,6 +173,7 @@ def serve(opts: ServeOptions) -> int:
     print(f"mocap udp://{opts.mocap_host}:{opts.mocap_port} (MAVLink ATT_POS_MOCAP)")
     print(f"log {log_path}")
     print("ready", flush=True)
+    _warm_up(setups[0][1])
     stop = _Stop()
     old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     dt = world.config.ll_dt
@@ -240,6 +242,13 @@ def serve(opts: ServeOptions) -> int:
         log.close()
         print(f"stopped at t = {world.t:.2f} s; log {log_path}", flush=True)
     return 0
+
+
+def _warm_up(params: VehicleParams) -> None:
+    """Load the compiled integrator (numba cache) before the clock starts: the first call
+    costs 100–300 ms, which would otherwise be the loop's first, badly late, tick."""
+    scratch = Plant(params, Plant.hover_state(params, 1.0))
+    scratch.step([params.hover_pulse_us] * params.n_rotors, 0.005)
 
 
 def period_stats(ticks: list[float], dt: float) -> tuple[float, float]:
