@@ -21,6 +21,7 @@ class ParserCounters:
     unknown_id: int = 0  # v2: intact frame (CRC good) with an id this revision does not know
     unexpected_id: int = 0  # v2: intact frame of a message meant for the other side
     implausible: int = 0  # field out of its wire range (v1: 0xFF-ended window rejected)
+    truncated: int = 0  # incomplete frame abandoned by `flush` (link idle)
 
     @property
     def frames_bad(self) -> int:
@@ -32,6 +33,7 @@ class ParserCounters:
             + self.unknown_id
             + self.unexpected_id
             + self.implausible
+            + self.truncated
         )
 
     def snapshot(self) -> ParserCounters:

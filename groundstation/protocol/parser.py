@@ -27,6 +27,7 @@ from collections.abc import Collection, Sequence
 
 from groundstation.protocol.counters import ParserCounters
 from groundstation.protocol.crc import crc16
+from groundstation.protocol.errors import ProtocolError
 from groundstation.protocol.v2 import (
     MAX_FRAME,
     MAX_PAYLOAD,
@@ -79,17 +80,60 @@ class V2Decoder:
         self.state = State.HUNT
 
     def feed(self, data: bytes | bytearray | memoryview) -> Sequence[Message]:
-        """Decode ``data``; returns the messages completed by it (possibly none)."""
+        """Decode ``data``; returns the messages completed by it (possibly none).
+
+        Equivalent to `_step` on each byte in turn (tests check it); two shortcuts only batch
+        what the machine would do anyway: HUNT skips to the next 0xA5 with ``find``, and BODY
+        copies the bytes before a frame's last one in one slice.
+        """
         self._out = []
-        self.counters.bytes_in += len(data)
-        for b in bytes(data):
-            self._step(b)
-            while self._ri < self._rn:
-                c = self._replay[self._ri]
-                self._ri += 1
-                self._step(c)
+        buf = bytes(data)
+        n = len(buf)
+        c = self.counters
+        c.bytes_in += n
+        i = 0
+        while i < n:
+            st = self.state
+            if st is State.HUNT:
+                j = buf.find(SYNC, i)
+                if j < 0:
+                    c.bytes_skipped += n - i
+                    break
+                c.bytes_skipped += j - i
+                i = j
+            elif st is State.BODY:
+                k = min(self._total - self._n, n - i) - 1
+                if k > 0:
+                    self._frame[self._n : self._n + k] = buf[i : i + k]
+                    self._n += k
+                    i += k
+            self._step(buf[i])
+            i += 1
+            self._drain()
         out, self._out = self._out, []
         return out
+
+    def flush(self) -> Sequence[Message]:
+        """The link went idle: abandon incomplete candidates, re-scan their bytes.
+
+        Call it from the I/O shell after an inter-byte gap (e.g. 3 character times, as the
+        XBee's RO packetisation timeout) so that a frame hiding behind a truncated one is
+        decoded now rather than when the next bytes arrive. Each abandoned candidate counts as
+        ``truncated``; returns the messages found.
+        """
+        self._out = []
+        while self.state is not State.HUNT:
+            self.counters.truncated += 1
+            self._reject()
+            self._drain()
+        out, self._out = self._out, []
+        return out
+
+    def _drain(self) -> None:
+        while self._ri < self._rn:
+            c = self._replay[self._ri]
+            self._ri += 1
+            self._step(c)
 
     # ------------------------------------------------------------------ the machine
     def _step(self, b: int) -> None:
@@ -164,3 +208,27 @@ def ground_decoder() -> V2Decoder:
 def vehicle_decoder() -> V2Decoder:
     """The vehicle's (firmware twin's) decoder: setpoints, commands, heartbeats."""
     return V2Decoder(VEHICLE_RECEIVES)
+
+
+def decode_frame(frame: bytes) -> Message:
+    """Strict decode of exactly one v2 frame; ProtocolError names what is wrong with it."""
+    d = V2Decoder()
+    msgs = d.feed(frame)
+    c = d.counters
+    if len(msgs) == 1 and c.frames_ok == 1 and c.bytes_skipped == 0 and d.pending == 0:
+        return msgs[0]
+    problems = [
+        name
+        for name in ("bad_crc", "bad_length", "oversize", "unknown_id", "implausible")
+        if getattr(c, name)
+    ]
+    if c.bytes_skipped:
+        problems.append(f"{c.bytes_skipped} bytes outside a frame")
+    if d.pending:
+        problems.append(f"{d.pending} bytes of an incomplete frame")
+    if len(msgs) > 1:
+        problems.append(f"{len(msgs)} frames")
+    raise ProtocolError(
+        f"not exactly one valid v2 frame ({', '.join(problems) or 'empty'}); "
+        "frames start with 0xA5, see firmware/PROTOCOL.md"
+    )

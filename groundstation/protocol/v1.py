@@ -121,6 +121,14 @@ class V1Decoder:
         """Forget any partial packet (counters are kept)."""
         self._n = 0
 
+    def flush(self) -> Sequence[Setpoint]:
+        """The link went idle: drop the partial window (its bytes count as skipped)."""
+        if self._n:
+            self.counters.bytes_skipped += self._n
+            self.counters.truncated += 1
+            self._n = 0
+        return []
+
     def feed(self, data: bytes | bytearray | memoryview) -> Sequence[Setpoint]:
         out: list[Setpoint] = []
         win = self._win
