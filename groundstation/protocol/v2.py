@@ -52,11 +52,14 @@ Message = Setpoint | Command | CommandAck | Heartbeat | Telemetry
 
 
 class MsgId(enum.IntEnum):
+    """Message ids, chosen so that any two (len, id) header pairs differ in >= 4 bits: up to
+    three bit errors in a header give a length/id mismatch, never another valid header."""
+
     SETPOINT = 0x01  # ground → vehicle
     COMMAND = 0x02  # ground → vehicle
-    ACK = 0x03  # vehicle → ground
-    HEARTBEAT = 0x04  # both ways
-    TELEMETRY = 0x05  # vehicle → ground
+    HEARTBEAT = 0x05  # both ways
+    TELEMETRY = 0x08  # vehicle → ground
+    ACK = 0x0C  # vehicle → ground
 
 
 # Scales: counts per unit.
