@@ -1,0 +1,451 @@
+"""The operator's app: polls a `RuntimeClient`, routes snapshots down, sends requests up.
+
+Thin on purpose: every panel is a widget in `groundstation.tui.widgets`; this file holds the
+bindings, the poll timer, and the routing. `run_tui(client)` is the entry point that
+`groundstation --emulate` (and the hardware command) call.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from typing import Any, ClassVar
+
+from rich.text import Text
+from textual import on
+from textual.app import App, ComposeResult
+from textual.binding import Binding, BindingType
+from textual.containers import Horizontal
+from textual.css.query import NoMatches
+from textual.reactive import reactive
+from textual.widgets import Button, Footer, Static
+
+from groundstation.bus import (
+    EventRecord,
+    RequestResult,
+    RuntimeClient,
+    SetGains,
+    SetTarget,
+    Shutdown,
+    Snapshot,
+    StartScenario,
+    UiRequest,
+    VehicleAction,
+)
+from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected
+from groundstation.tui.widgets.event_log import EventLog
+from groundstation.tui.widgets.help_screen import HelpScreen
+from groundstation.tui.widgets.scenario_screen import ScenarioScreen
+from groundstation.tui.widgets.vehicle_column import VehicleColumn, column_id
+
+NUDGE_M = 0.1  # arrow / page keys move the staged set point by this much [m]
+NUDGE_YAW_DEG = 5.0
+SILENT_AFTER_S = 1.0  # no snapshot for this long: the header says so, loudly
+
+
+def _b(key: str, action: str, desc: str, bid: str, show: bool = True, **kw: Any) -> Binding:
+    return Binding(key, action, desc, show=show, id=bid, **kw)
+
+
+class QuadlinkApp(App[None], inherit_bindings=False):
+    CSS_PATH = "quadlink.tcss"
+    AUTO_FOCUS = None  # letters are commands; a field takes them only when the operator clicks it
+    ENABLE_COMMAND_PALETTE = False
+    BINDINGS: ClassVar[list[BindingType]] = [
+        _b("ctrl+k", "kill", "KILL ALL", "kill", priority=True, tooltip="KILL every motor now"),
+        _b(
+            "k",
+            "kill",
+            "KILL ALL",
+            "kill-k",
+            show=False,
+            tooltip="KILL every motor (no field focused)",
+        ),
+        _b("a", "vehicle('arm')", "Arm", "arm", tooltip="arm the selected vehicle"),
+        _b("d", "vehicle('disarm')", "Disarm", "disarm", tooltip="disarm the selected vehicle"),
+        _b("h", "vehicle('hold')", "Hold", "hold", tooltip="hold the selected vehicle where it is"),
+        _b("l", "vehicle('land')", "Land", "land", tooltip="land the selected vehicle"),
+        _b("L", "land_all", "Land all", "land-all", show=False, tooltip="land every vehicle"),
+        _b(
+            "c",
+            "vehicle('calibrate')",
+            "Calibrate",
+            "calibrate",
+            show=False,
+            tooltip="recalibrate the selected vehicle's IMU",
+        ),
+        _b(
+            "i",
+            "vehicle('idle')",
+            "Idle",
+            "idle",
+            show=False,
+            tooltip="station idle for the selected vehicle (no set points sent)",
+        ),
+        _b(
+            "u",
+            "update_setpoints",
+            "Update set points",
+            "update-setpoints",
+            tooltip="apply every vehicle's staged set point",
+        ),
+        _b(
+            "v",
+            "next_vehicle",
+            "Switch vehicle",
+            "switch-vehicle",
+            tooltip="select the next vehicle",
+        ),
+        _b("1", "select(0)", "Vehicle 1", "select-1", show=False, tooltip="select vehicle 1"),
+        _b("2", "select(1)", "Vehicle 2", "select-2", show=False, tooltip="select vehicle 2"),
+        _b(
+            "s",
+            "scenarios",
+            "Scenario/gains",
+            "scenarios",
+            tooltip="start a scenario, see its gain schedule, edit gains",
+        ),
+        _b(
+            "left",
+            "nudge('x', -1)",
+            "x −",
+            "nudge-x-minus",
+            show=False,
+            tooltip=f"staged x − {NUDGE_M} m",
+        ),
+        _b(
+            "right",
+            "nudge('x', 1)",
+            "x +",
+            "nudge-x-plus",
+            show=False,
+            tooltip=f"staged x + {NUDGE_M} m",
+        ),
+        _b(
+            "up",
+            "nudge('y', 1)",
+            "y +",
+            "nudge-y-plus",
+            show=False,
+            tooltip=f"staged y + {NUDGE_M} m",
+        ),
+        _b(
+            "down",
+            "nudge('y', -1)",
+            "y −",
+            "nudge-y-minus",
+            show=False,
+            tooltip=f"staged y − {NUDGE_M} m",
+        ),
+        _b(
+            "pageup,plus",
+            "nudge('z', 1)",
+            "z +",
+            "nudge-z-plus",
+            show=False,
+            tooltip=f"staged z + {NUDGE_M} m",
+        ),
+        _b(
+            "pagedown,minus",
+            "nudge('z', -1)",
+            "z −",
+            "nudge-z-minus",
+            show=False,
+            tooltip=f"staged z − {NUDGE_M} m",
+        ),
+        _b(
+            "left_square_bracket",
+            "nudge('yaw', -1)",
+            "yaw −",
+            "nudge-yaw-minus",
+            show=False,
+            tooltip=f"staged yaw − {NUDGE_YAW_DEG:g}°",
+        ),
+        _b(
+            "right_square_bracket",
+            "nudge('yaw', 1)",
+            "yaw +",
+            "nudge-yaw-plus",
+            show=False,
+            tooltip=f"staged yaw + {NUDGE_YAW_DEG:g}°",
+        ),
+        _b(
+            "escape",
+            "unfocus",
+            "Leave field",
+            "unfocus",
+            show=False,
+            tooltip="leave a set-point field (letters become commands again)",
+        ),
+        _b("question_mark,f1", "help", "Help", "help", tooltip="this help"),
+        _b(
+            "ctrl+q",
+            "quit",
+            "Quit",
+            "quit",
+            priority=True,
+            tooltip="quit: sends Shutdown to the runtime, then closes",
+        ),
+        Binding("ctrl+c", "help_quit", show=False, system=True),
+    ]
+
+    snapshot: reactive[Snapshot | None] = reactive(None, always_update=True, init=False)
+    selected: reactive[str | None] = reactive(None, init=False)
+
+    def __init__(
+        self,
+        client: RuntimeClient,
+        title: str = "quadlink",
+        *,
+        poll_interval_s: float = 0.05,
+        vehicles: tuple[str, ...] = (),
+    ) -> None:
+        super().__init__()
+        self.client = client
+        self.title = title
+        self.poll_interval_s = poll_interval_s
+        self.vehicles: list[str] = list(vehicles)
+        self.schedule_lines: deque[str] = deque(maxlen=12)
+        self.shutdown_sent = False
+        self.client_error: str | None = None
+        self._last_snapshot_wall: float | None = None
+        self._started_wall = time.monotonic()
+
+    # ------------------------------------------------------------------ layout
+    def compose(self) -> ComposeResult:
+        with Horizontal(id="topbar"):
+            yield Static("", id="status")
+            yield Button("Update set points  u", id="update", variant="primary", compact=True)
+            yield Button("KILL ALL  ctrl+k", id="kill", variant="error", compact=True)
+        yield Horizontal(id="vehicles")
+        yield EventLog(id="log")
+        yield Footer()
+
+    async def on_mount(self) -> None:
+        if self.vehicles:
+            await self._ensure_columns(self.vehicles)
+        self._show_status()
+        self.set_interval(self.poll_interval_s, self._poll)
+
+    async def _ensure_columns(self, names: list[str]) -> None:
+        have = [c.vehicle for c in self.query(VehicleColumn)]
+        if have == names:
+            return
+        box = self.query_one("#vehicles", Horizontal)
+        await box.remove_children()
+        await box.mount_all(VehicleColumn(n) for n in names)
+        self.vehicles = list(names)
+        if self.selected not in names:
+            self.selected = names[0] if names else None
+        else:
+            self.watch_selected(self.selected)
+
+    def column(self, vehicle: str) -> VehicleColumn:
+        return self.query_one(f"#{column_id(vehicle)}", VehicleColumn)
+
+    # ------------------------------------------------------------------ state down
+    async def _poll(self) -> None:
+        try:
+            items = self.client.poll()
+        except Exception as e:  # the runtime died: say so once, keep the UI up
+            if self.client_error is None:
+                self.client_error = f"runtime unreachable: {e!r}"
+                self.log_event(None, "error", self.client_error)
+            items = []
+        for item in items:
+            if isinstance(item, Snapshot):
+                await self._on_snapshot(item)
+            elif isinstance(item, EventRecord):
+                self.log_event(item.t, item.level, item.message)
+                if "gain schedule" in item.message:
+                    self.schedule_lines.append(f"{item.t:7.1f} s  {item.message}")
+            elif isinstance(item, RequestResult):
+                self._on_result(item)
+        self._show_status()
+
+    async def _on_snapshot(self, snap: Snapshot) -> None:
+        self._last_snapshot_wall = time.monotonic()
+        names = [v.name for v in snap.vehicles]
+        if names != self.vehicles or not self.query(VehicleColumn):
+            await self._ensure_columns(names)
+        for view in snap.vehicles:
+            self.column(view.name).show(snap.t, view)
+        self.snapshot = snap
+
+    def _on_result(self, r: RequestResult) -> None:
+        req = r.request
+        if isinstance(req, SetTarget) and req.vehicle in self.vehicles:
+            self.column(req.vehicle).entry.result(req, r.ok, r.message)
+        if isinstance(req, SetGains) and isinstance(self.screen, ScenarioScreen):
+            self.screen.gains_result(req, r.ok, r.message)
+        t = None if self.snapshot is None else self.snapshot.t
+        if r.ok:
+            self.log_event(
+                t, "info", f"ok: {describe(req)}" + (f" ({r.message})" if r.message else "")
+            )
+        else:
+            self.log_event(t, "warning", f"REFUSED {describe(req)}: {r.message}")
+
+    def watch_selected(self, selected: str | None) -> None:
+        for col in self.query(VehicleColumn):
+            col.set_selected(col.vehicle == selected)
+        self._show_status()
+
+    def _show_status(self) -> None:
+        snap = self.snapshot
+        t = Text()
+        t.append(f" {self.title} ", "bold reverse")
+        if snap is None:
+            waited = time.monotonic() - self._started_wall
+            t.append(f"  waiting for the runtime… {waited:4.1f} s", "yellow")
+        else:
+            t.append(f"  t {snap.t:7.1f} s", "bold")
+            t.append(f"  HL {snap.hl_rate_hz:5.1f} Hz", "")
+            if snap.hl_period_error_p99_s is not None:
+                p50 = snap.hl_period_error_p50_s or 0.0
+                p99 = snap.hl_period_error_p99_s
+                t.append(
+                    f" jitter p50 {p50 * 1e3:.1f} p99 {p99 * 1e3:.1f} ms",
+                    "bold red" if p99 > 2e-3 else "dim",
+                )
+            t.append("  scenario ", "dim")
+            t.append(snap.scenario or "none", "bold cyan" if snap.scenario else "dim")
+        t.append("  selected ", "dim")
+        t.append(self.selected or "—", "bold")
+        if self._last_snapshot_wall is not None:
+            silent = time.monotonic() - self._last_snapshot_wall
+            if silent > SILENT_AFTER_S:
+                t.append(f"  NO DATA FROM RUNTIME {silent:.1f} s ", "bold white on red")
+        if self.client_error:
+            t.append(f"  {self.client_error} ", "bold white on red")
+        self.query_one("#status", Static).update(t)
+
+    def log_event(self, t: float | None, level: str, message: str) -> None:
+        try:
+            log = self.query_one(EventLog)
+        except NoMatches:  # shutting down: the log is gone
+            return
+        log.add(t, level, message)
+
+    # ------------------------------------------------------------------ requests up
+    def send(self, request: UiRequest) -> None:
+        t = None if self.snapshot is None else self.snapshot.t
+        try:
+            self.client.send(request)
+        except Exception as e:
+            self.log_event(t, "error", f"could not send {describe(request)}: {e!r}")
+            return
+        self.log_event(t, "op", describe(request))
+
+    @on(Request)
+    def _request(self, message: Request) -> None:
+        self.send(message.request)
+
+    @on(VehicleSelected)
+    def _selected(self, message: VehicleSelected) -> None:
+        self.selected = message.vehicle
+
+    @on(ApplyStaged)
+    def _apply_staged(self) -> None:
+        self.action_update_setpoints()
+
+    @on(Button.Pressed, "#update")
+    def _update_pressed(self) -> None:
+        self.action_update_setpoints()
+
+    @on(Button.Pressed, "#kill")
+    def _kill_pressed(self) -> None:
+        self.action_kill()
+
+    def action_kill(self) -> None:
+        self.send(VehicleAction("*", "kill"))
+
+    def action_vehicle(self, action: str) -> None:
+        if self.selected is None:
+            self.log_event(None, "warning", f"{action}: no vehicle yet")
+            return
+        self.send(VehicleAction(self.selected, action))
+
+    def action_land_all(self) -> None:
+        self.send(VehicleAction("*", "land"))
+
+    def action_update_setpoints(self) -> None:
+        sent = 0
+        for col in self.query(VehicleColumn):
+            staged = col.entry.collect()
+            if isinstance(staged, str):
+                col.entry.refuse(staged)
+                self.log_event(None, "warning", f"{col.vehicle}: set point not sent: {staged}")
+            elif staged is not None:
+                col.entry.sent(staged)
+                self.send(staged)
+                sent += 1
+        if sent == 0 and self.query(VehicleColumn):
+            self.log_event(None, "info", "update set points: nothing new staged")
+
+    def action_next_vehicle(self) -> None:
+        if self.vehicles:
+            i = self.vehicles.index(self.selected) if self.selected in self.vehicles else -1
+            self.selected = self.vehicles[(i + 1) % len(self.vehicles)]
+
+    def action_select(self, index: int) -> None:
+        if 0 <= index < len(self.vehicles):
+            self.selected = self.vehicles[index]
+
+    def action_nudge(self, axis: str, sign: int) -> None:
+        if self.selected is None:
+            return
+        step = NUDGE_YAW_DEG if axis == "yaw" else NUDGE_M
+        self.column(self.selected).entry.nudge(axis, sign * step)
+
+    def action_unfocus(self) -> None:
+        self.screen.set_focus(None)
+
+    def action_help(self) -> None:
+        bindings = [b for b in self.BINDINGS if isinstance(b, Binding)]
+        self.push_screen(HelpScreen(bindings))
+
+    def action_scenarios(self) -> None:
+        self.push_screen(ScenarioScreen(self.vehicles))
+
+    async def action_quit(self) -> None:
+        self.send_shutdown()
+        self.exit()
+
+    def send_shutdown(self) -> None:
+        if not self.shutdown_sent:
+            self.shutdown_sent = True
+            self.send(Shutdown())
+
+
+def describe(request: UiRequest) -> str:
+    """One line for the log: what the operator asked for, in UI units."""
+    if isinstance(request, SetTarget):
+        p = request.position
+        return (
+            f"set point {request.vehicle}: x {p[0]:.2f} y {p[1]:.2f} z {p[2]:.2f} m "
+            f"yaw {math.degrees(request.yaw):.1f}°"
+        )
+    if isinstance(request, VehicleAction):
+        who = "ALL" if request.vehicle == "*" else request.vehicle
+        return f"{request.action.upper() if request.action == 'kill' else request.action} {who}"
+    if isinstance(request, SetGains):
+        return f"gains {request.vehicle}: kp {request.kp} kd {request.kd}"
+    if isinstance(request, StartScenario):
+        return f"start scenario {request.name}"
+    return type(request).__name__.lower()
+
+
+def run_tui(client: RuntimeClient, title: str = "quadlink", **kw: Any) -> None:
+    """Run the operator's TUI on `client` until the operator quits; always sends Shutdown and
+    closes the client, even if the app fails. Keywords go to `QuadlinkApp` (poll_interval_s,
+    vehicles)."""
+    app = QuadlinkApp(client, title=title, **kw)
+    try:
+        app.run()
+    finally:
+        try:
+            app.send_shutdown()
+        finally:
+            client.close()

@@ -1,0 +1,151 @@
+"""Scenarios and gains: start static-coupling or intercept, see the schedule, edit PD gains live.
+
+Gains come down in every `Snapshot.gains` ({vehicle: {"kp": (x, y, z), "kd": (x, y, z)}}) and are
+shown live; the fields below them stage new gains that "Apply" sends as `SetGains`. Gain-schedule
+switches arrive as events ("gain schedule …: a -> b (why)") and are listed as they happen.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import ClassVar
+
+from rich.table import Table
+from rich.text import Text
+from textual import on
+from textual.app import ComposeResult
+from textual.binding import Binding, BindingType
+from textual.containers import Horizontal, Vertical
+from textual.screen import ModalScreen
+from textual.widgets import Button, Footer, Input, Label, Static
+
+from groundstation.bus import SetGains, Snapshot, StartScenario
+from groundstation.tui.messages import Request
+from groundstation.tui.widgets.vehicle_column import column_id
+
+SCENARIOS = (
+    ("static-coupling", "Static coupling: both vehicles fly to a stacked pose and couple"),
+    ("intercept", "Intercept: the chaser tracks and catches the target (scheduled gains)"),
+)
+TERMS = ("kp", "kd")
+
+
+def gains_table(gains: dict[str, dict[str, tuple[float, float, float]]]) -> Table | Text:
+    if not gains:
+        return Text("no gains reported by the runtime yet", "dim")
+    table = Table(box=None, pad_edge=False, header_style="bold")
+    table.add_column("vehicle")
+    table.add_column("term")
+    for ax in "xyz":
+        table.add_column(ax, justify="right")
+    for vehicle, terms in gains.items():
+        for term, triple in terms.items():
+            table.add_row(vehicle, term, *(f"{g:.3f}" for g in triple))
+    return table
+
+
+def parse_gains(texts: Sequence[str]) -> tuple[float, float, float]:
+    out = []
+    for ax, text in zip("xyz", texts, strict=True):
+        try:
+            g = float(text)
+        except ValueError:
+            raise ValueError(f"{ax}: {text.strip() or 'empty'!r} is not a number") from None
+        if not (math.isfinite(g) and g >= 0.0):
+            raise ValueError(f"{ax}: gains must be finite and ≥ 0, got {text.strip()!r}")
+        out.append(g)
+    return (out[0], out[1], out[2])
+
+
+class ScenarioScreen(ModalScreen[None]):
+    AUTO_FOCUS = "Button"
+    BINDINGS: ClassVar[list[BindingType]] = [
+        Binding("escape,s", "dismiss", "Close", id="scenario-close")
+    ]
+
+    def __init__(self, vehicles: Sequence[str]) -> None:
+        super().__init__(id="scenarios")
+        self.vehicles = list(vehicles)
+        self._filled: set[str] = set()
+
+    def compose(self) -> ComposeResult:
+        with Vertical(id="scenario-box"):
+            yield Static("", id="scenario-current")
+            with Horizontal(id="scenario-buttons"):
+                for name, _ in SCENARIOS:
+                    yield Button(f"Start {name}", id=f"start-{name}", compact=True)
+            yield Static(
+                Text("\n".join(f"{n}: {d}" for n, d in SCENARIOS), "dim"), id="scenario-help"
+            )
+            yield Label("Gain schedule", classes="section")
+            yield Static("", id="schedule")
+            yield Label("Gains now", classes="section")
+            yield Static("", id="gains-now")
+            yield Label("Edit gains (Apply sends SetGains)", classes="section")
+            for v in self.vehicles:
+                with Horizontal(classes="gain-row", id=f"gains-{column_id(v)}"):
+                    yield Label(f"{v:<8}", classes="gain-vehicle")
+                    for term in TERMS:
+                        yield Label(f" {term}", classes="gain-label")
+                        for ax in "xyz":
+                            yield Input(id=f"{term}-{ax}", classes="gain-input", compact=True)
+                    yield Button("Apply", id=f"apply-{column_id(v)}", compact=True)
+                yield Static("", classes="gain-status", id=f"status-{column_id(v)}")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self.watch(self.app, "snapshot", self._show, init=True)
+
+    def _show(self, snap: Snapshot | None) -> None:
+        schedule_lines = getattr(self.app, "schedule_lines", [])
+        current = "none" if snap is None or snap.scenario is None else snap.scenario
+        self.query_one("#scenario-current", Static).update(
+            Text.assemble(("Scenario now: ", "bold"), (current, "bold cyan"))
+        )
+        self.query_one("#schedule", Static).update(
+            Text(
+                "\n".join(schedule_lines) or "no schedule switch yet",
+                "" if schedule_lines else "dim",
+            )
+        )
+        gains = {} if snap is None else snap.gains
+        self.query_one("#gains-now", Static).update(gains_table(gains))
+        for v in self.vehicles:  # prefill each vehicle's fields once, from the first gains seen
+            if v in gains and v not in self._filled:
+                self._filled.add(v)
+                row = self.query_one(f"#gains-{column_id(v)}", Horizontal)
+                for term in TERMS:
+                    for i, ax in enumerate("xyz"):
+                        if term in gains[v]:
+                            row.query_one(f"#{term}-{ax}", Input).value = f"{gains[v][term][i]:g}"
+
+    @on(Button.Pressed)
+    def _pressed(self, event: Button.Pressed) -> None:
+        bid = event.button.id or ""
+        if bid.startswith("start-"):
+            self.post_message(Request(StartScenario(bid.removeprefix("start-"))))
+        elif bid.startswith("apply-"):
+            vehicle = self.vehicles[[f"apply-{column_id(v)}" for v in self.vehicles].index(bid)]
+            self.apply_gains(vehicle)
+
+    def apply_gains(self, vehicle: str) -> None:
+        row = self.query_one(f"#gains-{column_id(vehicle)}", Horizontal)
+        status = self.query_one(f"#status-{column_id(vehicle)}", Static)
+        try:
+            kp, kd = (
+                parse_gains([row.query_one(f"#{t}-{ax}", Input).value for ax in "xyz"])
+                for t in TERMS
+            )
+        except ValueError as e:
+            status.update(Text(f"✗ not sent: {e}", "bold red"))
+            return
+        status.update(Text("sent …", "yellow"))
+        self.post_message(Request(SetGains(vehicle, kp, kd)))
+
+    def gains_result(self, request: SetGains, ok: bool, message: str) -> None:
+        status = self.query_one(f"#status-{column_id(request.vehicle)}", Static)
+        if ok:
+            status.update(Text("✓ gains applied" + (f": {message}" if message else ""), "green"))
+        else:
+            status.update(Text(f"✗ refused by runtime: {message}", "bold red"))

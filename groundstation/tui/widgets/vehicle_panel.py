@@ -1,0 +1,208 @@
+"""One vehicle's status panel: Link, Vehicle and Flight sections, redrawn from a `VehicleView`.
+
+The text of each section is built by a pure function (`link_text`, `vehicle_text`,
+`flight_text`) so tests can check it without a terminal; the widget only swaps it in when it
+changed, and sets CSS classes (`-armed`, `-failsafe`, `-lost`, `-calibrating`, `-selected`) that
+the stylesheet makes loud.
+"""
+
+from __future__ import annotations
+
+import math
+
+from rich.text import Text
+from textual.app import ComposeResult
+from textual.containers import Vertical
+from textual.reactive import reactive
+from textual.widgets import Static
+
+from groundstation.bus import LinkView, VehicleView
+from groundstation.tui.widgets.fmt import DASH, bar, deg, kv, load_style, ms, num, pulse_bars
+
+LINK_STATE_STYLE = {
+    "connected": ("● connected", "bold green"),
+    "connecting": ("◌ connecting", "bold yellow"),
+    "lost": (" ✖ LINK LOST ", "bold white on red"),
+}
+
+
+def link_text(
+    link: LinkView,
+    telemetry_age_s: float | None = None,
+    mocap_age_s: float | None = None,
+    bar_width: int = 12,
+) -> Text:
+    label, style = LINK_STATE_STYLE.get(link.state, (link.state, "bold yellow"))
+    t = Text.assemble(("LINK ", "bold"), (link.url, "bold"), "  ", (label, style))
+    t.append(f"  {link.protocol}", "dim")
+    if link.reconnects:
+        t.append(f"  reconnects {link.reconnects}", "yellow")
+    t.append_text(kv("  age telem ", _age(telemetry_age_s), _age_style(telemetry_age_s)))
+    t.append_text(kv(" mocap ", _age(mocap_age_s), _age_style(mocap_age_s)))
+    t.append("\n")
+    t.append_text(
+        kv("  frames/s ", f"rx {link.rx_frames_per_s:5.1f}  tx {link.tx_frames_per_s:5.1f}")
+    )
+    veh = DASH if link.vehicle_bad_frames is None else str(link.vehicle_bad_frames)
+    bad_style = "bold red" if link.bad_frames or link.vehicle_bad_frames else ""
+    t.append_text(kv("   bad ", f"stn {link.bad_frames} veh {veh}", bad_style))
+    t.append("\n")
+    t.append_text(
+        kv(
+            "  latency  ",
+            f"sp→act p50 {ms(link.latency_p50_s, 5)} p99 {ms(link.latency_p99_s, 5)} ms",
+        )
+    )
+    t.append("\n")
+    budget = link.budget_bytes_per_s
+    worst = max(link.rx_bytes_per_s, link.tx_bytes_per_s)
+    frac = worst / budget if budget > 0 else math.inf
+    t.append("  bytes/s  ", "dim")
+    t.append(bar(frac, bar_width), load_style(frac))
+    pct = f"{frac * 100:4.0f}%" if math.isfinite(frac) else "  ?%"
+    t.append(f" {pct}", load_style(frac))
+    t.append(
+        f"  rx {link.rx_bytes_per_s:4.0f} tx {link.tx_bytes_per_s:4.0f} of {budget:.0f}", "dim"
+    )
+    return t
+
+
+def vehicle_text(v: VehicleView) -> Text:
+    t = Text("VEHICLE ", "bold")
+    mode = v.vehicle_mode
+    if mode is None:
+        t.append(f"{DASH} no telemetry", "dim")
+    else:
+        mode_u = mode.upper()
+        style = {"ARMED": "bold black on dark_orange", "CALIBRATING": "bold black on yellow"}
+        t.append(f" {mode_u} ", style.get(mode_u, "bold green"))
+    if v.armed is not None and mode is not None and v.armed != (mode.upper() == "ARMED"):
+        t.append(" armed" if v.armed else " disarmed", "bold")
+    if v.led_on is not None:
+        t.append("  LED ", "dim")
+        t.append("● on" if v.led_on else "○ off", "bold yellow" if v.led_on else "dim")
+    if v.calibration_remaining_s is not None and v.calibration_remaining_s > 0:
+        t.append(f"  calibrating, {v.calibration_remaining_s:4.1f} s left", "bold yellow")
+    t.append("\n  failsafe ", "dim")
+    fs = (v.failsafe or "").upper()
+    if v.failsafe is None:
+        t.append(DASH, "dim")
+    elif fs == "NONE":
+        t.append("none", "green")
+    else:
+        t.append(f" FAILSAFE {fs} ", "bold white on red")
+    t.append_text(kv("  station mode ", v.station_mode, "bold"))
+    return t
+
+
+def _age(age_s: float | None) -> str:
+    if age_s is None:
+        return DASH
+    return f"{age_s:.1f} s" if age_s < 10 else f"{age_s:.0f} s"
+
+
+def _age_style(age_s: float | None) -> str:
+    return "bold red" if age_s is not None and age_s > 0.5 else ""
+
+
+def flight_text(v: VehicleView) -> Text:
+    t = Text.assemble(("FLIGHT", "bold"), ("          x       y       z    yaw°", "dim"), "\n")
+    pos = v.position
+    t.append("  position ", "dim")
+    t.append(_row(pos, v.yaw), "bold")
+    t.append("\n")
+    t.append("  set point", "dim")
+    t.append(_row(v.position_sp, v.yaw_sp), "yellow")
+    t.append("\n")
+    t.append("  error    ", "dim")
+    if pos is None:
+        t.append(f"{DASH:>8}")
+    else:
+        err = tuple(s - p for s, p in zip(v.position_sp, pos, strict=True))
+        en = math.sqrt(sum(e * e for e in err))
+        t.append(_row((err[0], err[1], err[2]), _yaw_err(v)), "bold" if en > 0.1 else "green")
+        t.append(f"  |e| {en:.2f} m", "dim")
+    t.append("\n")
+    t.append_text(kv("  attitude°", "   roll   pitch    yaw   (IMU frame)"))
+    t.append("\n")
+    t.append("  commanded", "dim")
+    t.append(_att(v.attitude_cmd), "yellow")
+    if v.thrust_cmd_n is not None:
+        t.append(f"  {v.thrust_cmd_n:5.2f} N", "dim")
+    if v.thrust_cmd_us is not None:
+        t.append(f" {v.thrust_cmd_us:4.0f} µs", "dim")
+    if v.saturated:
+        t.append(" SAT", "bold magenta")
+    t.append("\n")
+    t.append("  reported ", "dim")
+    t.append(_att(v.attitude_reported), "bold")
+    t.append("\n")
+    t.append("  motors µs", "dim")
+    if v.pulses_us is None:
+        t.append(f"{DASH:>8}")
+    else:
+        hot = any(p > 1000.0 for p in v.pulses_us)
+        t.append("".join(f"{p:6.0f}" for p in v.pulses_us), "bold" if hot else "dim")
+        t.append("  " + pulse_bars(v.pulses_us), "cyan")
+    return t
+
+
+def _row(p: tuple[float, float, float] | None, yaw: float | None) -> str:
+    if p is None:
+        return f"{DASH:>8}{DASH:>8}{DASH:>8}{DASH:>7}"
+    return f"{num(p[0], 8)}{num(p[1], 8)}{num(p[2], 8)}{deg(yaw, 7)}"
+
+
+def _yaw_err(v: VehicleView) -> float | None:
+    if v.yaw is None:
+        return None
+    return math.atan2(math.sin(v.yaw_sp - v.yaw), math.cos(v.yaw_sp - v.yaw))
+
+
+def _att(a: tuple[float, float, float] | None) -> str:
+    if a is None:
+        return f"{DASH:>7}{DASH:>8}{DASH:>7}"
+    return f"{deg(a[0], 7)}{deg(a[1], 8)}{deg(a[2], 7)}"
+
+
+class Section(Static):
+    """A Static that only re-renders when its text actually changed."""
+
+    def show(self, text: Text) -> None:
+        if text.plain != getattr(self, "_plain", None) or text.spans != getattr(self, "_spans", []):
+            self._plain, self._spans = text.plain, list(text.spans)
+            self.update(text)
+
+
+class VehiclePanel(Vertical):
+    """Link, Vehicle and Flight of one vehicle; `view` comes down from the app."""
+
+    view: reactive[VehicleView | None] = reactive(None, always_update=True, layout=False)
+    selected: reactive[bool] = reactive(False)
+
+    def __init__(self, vehicle: str, *, id: str | None = None, classes: str | None = None) -> None:
+        super().__init__(id=id, classes=classes)
+        self.vehicle = vehicle
+        self.border_title = vehicle
+
+    def compose(self) -> ComposeResult:
+        yield Section(Text(f"waiting for {self.vehicle}…", "dim"), classes="link")
+        yield Section("", classes="vehicle")
+        yield Section("", classes="flight")
+
+    def watch_selected(self, selected: bool) -> None:
+        self.set_class(selected, "-selected")
+        self.border_title = f"▶ {self.vehicle} ◀" if selected else self.vehicle
+
+    def watch_view(self, v: VehicleView | None) -> None:
+        if v is None:
+            return
+        self.query_one(".link", Section).show(link_text(v.link, v.telemetry_age_s, v.mocap_age_s))
+        self.query_one(".vehicle", Section).show(vehicle_text(v))
+        self.query_one(".flight", Section).show(flight_text(v))
+        fs = (v.failsafe or "NONE").upper()
+        self.set_class(v.link.state == "lost", "-lost")
+        self.set_class(fs != "NONE", "-failsafe")
+        self.set_class(bool(v.armed), "-armed")
+        self.set_class((v.vehicle_mode or "").upper() == "CALIBRATING", "-calibrating")
+        self.border_subtitle = f"{v.station_mode}"
