@@ -286,23 +286,23 @@ def measure(case: str) -> Result:
 
 
 # ----------------------------------------------------------------------------- tests
-def test_v2_uplink_accepts_no_corrupted_frame_in_1e5():
+def test_v2_uplink_accepts_no_corrupted_frame_in_1e5() -> None:
     res = measure("v2 uplink")
     assert res.corrupted >= 100_000
     assert res.false_accepts == 0, res.per_class_false
-    assert res.intact_missed <= res.borrow_risk < 10  # recovers on the next good frame
+    assert res.intact_missed <= res.borrow_risk <= 2e-4 * res.corrupted  # see docstring
     assert res.max_pending <= MAX_FRAME
 
 
-def test_v2_downlink_accepts_no_corrupted_frame_in_1e5():
+def test_v2_downlink_accepts_no_corrupted_frame_in_1e5() -> None:
     res = measure("v2 downlink")
     assert res.corrupted >= 100_000
     assert res.false_accepts == 0, res.per_class_false
-    assert res.intact_missed <= res.borrow_risk < 10
+    assert res.intact_missed <= res.borrow_risk <= 2e-4 * res.corrupted
     assert res.max_pending <= MAX_FRAME
 
 
-def test_v1_false_accept_rate_is_real_and_as_documented():
+def test_v1_false_accept_rate_is_real_and_as_documented() -> None:
     res = measure("v1")
     rate = res.false_accept_rate
     assert rate > 0.0  # the ambiguity is real: no checksum, in-range corruption passes

@@ -9,6 +9,7 @@ frame. Volume runs with measured rates are in test_protocol_corruption.py.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -26,6 +27,7 @@ from groundstation.protocol.messages import (
     VehicleMode,
 )
 from groundstation.protocol.parser import V2Decoder, ground_decoder, vehicle_decoder
+from groundstation.protocol.v2 import Message
 
 f = st.floats(-4.0, 4.0)
 seq = st.integers(0, 255)
@@ -55,11 +57,15 @@ telemetry = st.builds(
     st.none(),
     seq,
 )
-uplink = st.one_of(setpoints, commands, heartbeats)
-downlink = st.one_of(telemetry, acks, heartbeats)
+uplink: st.SearchStrategy[Message] = st.one_of(setpoints, commands, heartbeats)
+downlink: st.SearchStrategy[Message] = st.one_of(telemetry, acks, heartbeats)
 chunk_sizes = st.lists(st.integers(1, 70), max_size=60)
 
-DECODERS = {"v1": v1.V1Decoder, "ground": ground_decoder, "vehicle": vehicle_decoder}
+DECODERS: dict[str, Callable[[], v1.V1Decoder | V2Decoder]] = {
+    "v1": v1.V1Decoder,
+    "ground": ground_decoder,
+    "vehicle": vehicle_decoder,
+}
 END = v1.END_BYTE
 BOUND = {"v1": v1.FRAME_LEN, "ground": v2.MAX_FRAME, "vehicle": v2.MAX_FRAME}
 
@@ -73,9 +79,9 @@ def chunks(data: bytes, sizes: list[int]) -> list[bytes]:
     return out
 
 
-def decoded(msg: object) -> object:
+def decoded(msg: Message) -> object:
     """What the v2 wire makes of ``msg`` (quantised)."""
-    frame = v2.encode(msg)  # type: ignore[arg-type]
+    frame = v2.encode(msg)
     return v2.decode_payload(frame[2], frame[3], frame[4:-2])
 
 
@@ -94,7 +100,7 @@ def reference_v2(dec: V2Decoder, data: bytes) -> list[object]:
 # ----------------------------------------------------------------------------- any input
 @settings(max_examples=300, deadline=None)
 @given(st.sampled_from(sorted(DECODERS)), st.binary(max_size=3000), chunk_sizes)
-def test_never_raises_and_memory_stays_bounded(which, data, sizes):
+def test_never_raises_and_memory_stays_bounded(which: str, data: bytes, sizes: list[int]) -> None:
     dec = DECODERS[which]()
     for part in chunks(data, sizes):
         dec.feed(part)
@@ -109,8 +115,8 @@ def test_never_raises_and_memory_stays_bounded(which, data, sizes):
 frames_and_noise = st.lists(
     st.one_of(
         st.binary(max_size=40),
-        uplink.map(v2.encode),  # type: ignore[arg-type]
-        downlink.map(v2.encode),  # type: ignore[arg-type]
+        uplink.map(v2.encode),
+        downlink.map(v2.encode),
         v1_setpoints.map(v1.encode_setpoint),
     ),
     max_size=25,
@@ -119,7 +125,9 @@ frames_and_noise = st.lists(
 
 @settings(max_examples=300, deadline=None)
 @given(st.sampled_from(sorted(DECODERS)), frames_and_noise, chunk_sizes)
-def test_any_chunking_gives_the_byte_at_a_time_result(which, data, sizes):
+def test_any_chunking_gives_the_byte_at_a_time_result(
+    which: str, data: bytes, sizes: list[int]
+) -> None:
     whole = DECODERS[which]()
     expect = list(whole.feed(data))
     one = DECODERS[which]()
@@ -138,7 +146,9 @@ def test_any_chunking_gives_the_byte_at_a_time_result(which, data, sizes):
 # ----------------------------------------------------------------------------- recovery
 @settings(max_examples=300, deadline=None)
 @given(st.binary(max_size=200), st.lists(uplink, min_size=1, max_size=4), chunk_sizes)
-def test_v2_vehicle_recovers_after_garbage(garbage, msgs, sizes):
+def test_v2_vehicle_recovers_after_garbage(
+    garbage: bytes, msgs: list[Message], sizes: list[int]
+) -> None:
     dec = vehicle_decoder()
     data = garbage + b"".join(v2.encode(m) for m in msgs)
     got = [m for part in chunks(data, sizes) for m in dec.feed(part)] + list(dec.flush())
@@ -147,7 +157,9 @@ def test_v2_vehicle_recovers_after_garbage(garbage, msgs, sizes):
 
 @settings(max_examples=300, deadline=None)
 @given(st.binary(max_size=200), st.lists(downlink, min_size=1, max_size=3), chunk_sizes)
-def test_v2_ground_recovers_after_garbage(garbage, msgs, sizes):
+def test_v2_ground_recovers_after_garbage(
+    garbage: bytes, msgs: list[Message], sizes: list[int]
+) -> None:
     dec = ground_decoder()
     data = garbage + b"".join(v2.encode(m) for m in msgs)
     got = [m for part in chunks(data, sizes) for m in dec.feed(part)] + list(dec.flush())
@@ -156,7 +168,9 @@ def test_v2_ground_recovers_after_garbage(garbage, msgs, sizes):
 
 @settings(max_examples=300, deadline=None)
 @given(st.binary(max_size=200), v1_setpoints, chunk_sizes)
-def test_v1_recovers_after_garbage_when_the_packet_has_no_inner_0xff(garbage, sp, sizes):
+def test_v1_recovers_after_garbage_when_the_packet_has_no_inner_0xff(
+    garbage: bytes, sp: Setpoint, sizes: list[int]
+) -> None:
     frame = v1.encode_setpoint(sp)
     dec = v1.V1Decoder()
     got = [m for part in chunks(garbage + frame, sizes) for m in dec.feed(part)]
@@ -166,7 +180,9 @@ def test_v1_recovers_after_garbage_when_the_packet_has_no_inner_0xff(garbage, sp
 
 @settings(max_examples=500, deadline=None)
 @given(st.one_of(uplink, downlink), st.data(), st.one_of(uplink, downlink))
-def test_v2_up_to_three_bit_errors_are_never_accepted(msg, data, nxt):
+def test_v2_up_to_three_bit_errors_are_never_accepted(
+    msg: Message, data: st.DataObject, nxt: Message
+) -> None:
     frame = bytearray(v2.encode(msg))
     bits = data.draw(st.sets(st.integers(0, 8 * len(frame) - 1), min_size=1, max_size=3))
     for bit in bits:
@@ -179,7 +195,9 @@ def test_v2_up_to_three_bit_errors_are_never_accepted(msg, data, nxt):
 
 @settings(max_examples=300, deadline=None)
 @given(st.one_of(uplink, downlink), st.data(), st.one_of(uplink, downlink))
-def test_v2_truncated_frame_is_dropped_and_the_next_decoded(msg, data, nxt):
+def test_v2_truncated_frame_is_dropped_and_the_next_decoded(
+    msg: Message, data: st.DataObject, nxt: Message
+) -> None:
     frame = v2.encode(msg)
     cut = data.draw(st.integers(1, len(frame) - 1))
     good = v2.encode(nxt)
@@ -194,7 +212,9 @@ def test_v2_truncated_frame_is_dropped_and_the_next_decoded(msg, data, nxt):
 
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.one_of(uplink, downlink), min_size=1, max_size=6), st.data(), chunk_sizes)
-def test_v2_duplicated_and_reordered_frames_all_arrive_in_sent_order(msgs, data, sizes):
+def test_v2_duplicated_and_reordered_frames_all_arrive_in_sent_order(
+    msgs: list[Message], data: st.DataObject, sizes: list[int]
+) -> None:
     order = data.draw(st.lists(st.integers(0, len(msgs) - 1), min_size=1, max_size=12))
     sent = [msgs[i] for i in order]  # duplicates and any order
     dec = V2Decoder()
@@ -206,7 +226,9 @@ def test_v2_duplicated_and_reordered_frames_all_arrive_in_sent_order(msgs, data,
 
 @settings(max_examples=300, deadline=None)
 @given(uplink, uplink, st.data(), uplink)
-def test_v2_interleaved_frames_give_nothing_false_and_the_next_is_decoded(a, b, data, nxt):
+def test_v2_interleaved_frames_give_nothing_false_and_the_next_is_decoded(
+    a: Message, b: Message, data: st.DataObject, nxt: Message
+) -> None:
     fa, fb = v2.encode(a), v2.encode(b)
     picks = data.draw(st.permutations([0] * len(fa) + [1] * len(fb)))
     ia, ib = iter(fa), iter(fb)
@@ -218,7 +240,7 @@ def test_v2_interleaved_frames_give_nothing_false_and_the_next_is_decoded(a, b, 
 
 
 # ----------------------------------------------------------------------------- never hang
-def test_adversarial_headers_cost_a_bounded_rescan():
+def test_adversarial_headers_cost_a_bounded_rescan() -> None:
     """Consistent telemetry headers every 3 bytes: each candidate fails only at its CRC."""
     hdr = bytes([v2.SYNC, v2.PAYLOAD_LEN[v2.MsgId.TELEMETRY], v2.MsgId.TELEMETRY])
     data = hdr * 20_000

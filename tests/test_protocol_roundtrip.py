@@ -69,7 +69,9 @@ def v2_roundtrip(msg: object) -> object:
 # ----------------------------------------------------------------------------- setpoints
 @settings(max_examples=400, deadline=None)
 @given(angles, angles, angles, thrusts, angles, seqs)
-def test_v2_setpoint_round_trip_within_resolution(roll, pitch, yaw, thrust, yaw_m, seq):
+def test_v2_setpoint_round_trip_within_resolution(
+    roll: float, pitch: float, yaw: float, thrust: float, yaw_m: float, seq: int
+) -> None:
     sp = Setpoint(roll, pitch, yaw, thrust, yaw_m, seq)
     out = v2_roundtrip(sp)
     assert isinstance(out, Setpoint)
@@ -85,7 +87,9 @@ def test_v2_setpoint_round_trip_within_resolution(roll, pitch, yaw, thrust, yaw_
 
 @settings(max_examples=400, deadline=None)
 @given(angles, angles, angles, thrusts, angles, seqs)
-def test_v1_setpoint_round_trip_within_resolution(roll, pitch, yaw, thrust, yaw_m, seq):
+def test_v1_setpoint_round_trip_within_resolution(
+    roll: float, pitch: float, yaw: float, thrust: float, yaw_m: float, seq: int
+) -> None:
     sp = Setpoint(roll, pitch, yaw, thrust, yaw_m, seq)
     frame = v1.encode_setpoint(sp)
     out = v1.decode_setpoint(frame)
@@ -115,7 +119,7 @@ def test_v1_setpoint_round_trip_within_resolution(roll, pitch, yaw, thrust, yaw_
         (-0.5, 0, -50),
     ],
 )
-def test_roll_pitch_clamp_and_rounding(deg, v1_deg, v2_cdeg):
+def test_roll_pitch_clamp_and_rounding(deg: float, v1_deg: int, v2_cdeg: int) -> None:
     sp = Setpoint(deg * DEG, deg * DEG, 0.0, 1500.0, 0.0)
     assert v1.encode_setpoint(sp)[0:2] == bytes([v1_deg & 0xFF] * 2)
     frame = v2.encode(sp)
@@ -136,7 +140,7 @@ def test_roll_pitch_clamp_and_rounding(deg, v1_deg, v2_cdeg):
         (3600.0 + 45.0, 45, 4500),
     ],
 )
-def test_yaw_wraps_to_half_open_range(deg, v1_deg, v2_cdeg):
+def test_yaw_wraps_to_half_open_range(deg: float, v1_deg: int, v2_cdeg: int) -> None:
     sp = Setpoint(0.0, 0.0, deg * DEG, 1500.0, deg * DEG)
     f1 = v1.encode_setpoint(sp)
     assert int.from_bytes(f1[2:4], "little", signed=True) == v1_deg
@@ -151,7 +155,7 @@ def test_yaw_wraps_to_half_open_range(deg, v1_deg, v2_cdeg):
     [(-5.0, 1000, 5000), (999.4, 1000, 9994), (1279.0, 1279, 12790), (1500.04, 1500, 15000),
      (1500.05, 1500, 15001), (2000.6, 2000, 20006), (2500.0, 2000, 25000), (1e12, 2000, 25000)],
 )  # fmt: skip
-def test_thrust_clamp_and_resolution(thrust, v1_us, v2_dus):
+def test_thrust_clamp_and_resolution(thrust: float, v1_us: int, v2_dus: int) -> None:
     sp = Setpoint(0.0, 0.0, 0.0, thrust, 0.0)
     assert int.from_bytes(v1.encode_setpoint(sp)[4:6], "little") == v1_us
     assert int.from_bytes(v2.encode(sp)[10:12], "little") == v2_dus
@@ -159,15 +163,16 @@ def test_thrust_clamp_and_resolution(thrust, v1_us, v2_dus):
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 @pytest.mark.parametrize("field", ["roll", "pitch", "yaw", "thrust_us", "yaw_mocap"])
-def test_non_finite_setpoint_fields_refuse_to_encode(field, bad):
+def test_non_finite_setpoint_fields_refuse_to_encode(field: str, bad: float) -> None:
     values = {"roll": 0.0, "pitch": 0.0, "yaw": 0.0, "thrust_us": 1500.0, "yaw_mocap": 0.0}
-    sp = Setpoint(**{**values, field: bad})
+    values[field] = bad
+    sp = Setpoint(**values)  # type: ignore[arg-type]
     for enc in (v1.encode_setpoint, v2.encode):
         with pytest.raises(ProtocolError, match=field):
             enc(sp)
 
 
-def test_v1_layout_is_the_thesis_packet_little_endian():
+def test_v1_layout_is_the_thesis_packet_little_endian() -> None:
     # roll −1°, pitch 2°, yaw −90°, thrust 1279 µs, mocap yaw 45°: four 0xFF bytes in one packet
     sp = Setpoint(-1 * DEG, 2 * DEG, -90 * DEG, 1279.0, 45 * DEG)
     frame = v1.encode_setpoint(sp)
@@ -188,11 +193,11 @@ def crc_ccitt_false_bitwise(data: bytes) -> int:
 
 
 @given(st.binary(max_size=64))
-def test_crc_is_ccitt_false(data):
+def test_crc_is_ccitt_false(data: bytes) -> None:
     assert crc16(data) == crc_ccitt_false_bitwise(data)
 
 
-def test_v2_golden_frames_for_the_c_port():
+def test_v2_golden_frames_for_the_c_port() -> None:
     sp = Setpoint(10 * DEG, -5.5 * DEG, 90 * DEG, 1520.5, -179.99 * DEG, seq=7)
     # sync len id seq | roll 1000 | pitch −550 | yaw 9000 | thrust 15205 | mocap −17999 | crc
     body = "0a0107" + "e803" + "dafd" + "2823" + "653b" + "b1b9"
@@ -202,7 +207,7 @@ def test_v2_golden_frames_for_the_c_port():
     assert crc16(b"123456789") == CRC_CHECK == 0x29B1
 
 
-def test_frame_sizes_and_header_distance():
+def test_frame_sizes_and_header_distance() -> None:
     sizes = {m: v2.frame_len(m) for m in v2.MsgId}
     assert sizes == {
         v2.MsgId.SETPOINT: 16,  # the budget: at most 16
@@ -219,13 +224,13 @@ def test_frame_sizes_and_header_distance():
 # ----------------------------------------------------------------------------- other messages
 @settings(max_examples=100, deadline=None)
 @given(st.sampled_from(list(CommandKind)), seqs)
-def test_command_round_trip(kind, seq):
+def test_command_round_trip(kind: CommandKind, seq: int) -> None:
     assert v2_roundtrip(Command(kind, seq)) == Command(kind, seq & 0xFF)
 
 
 @settings(max_examples=200, deadline=None)
 @given(st.sampled_from(list(CommandKind)), seqs, st.booleans(), st.sampled_from(list(AckReason)))
-def test_ack_round_trip(kind, seq, accepted, code):
+def test_ack_round_trip(kind: CommandKind, seq: int, accepted: bool, code: AckReason) -> None:
     out = v2_roundtrip(CommandAck(kind, seq, accepted, "free text", code))
     assert isinstance(out, CommandAck)
     assert (out.kind, out.seq, out.accepted, out.reason_code) == (kind, seq & 0xFF, accepted, code)
@@ -243,7 +248,7 @@ def test_ack_round_trip(kind, seq, accepted, code):
         ("cosmic rays", AckReason.OTHER),
     ],
 )  # fmt: skip
-def test_ack_reason_text_is_classified(reason, code):
+def test_ack_reason_text_is_classified(reason: str, code: AckReason) -> None:
     out = decode_frame(v2.encode(CommandAck(CommandKind.ARM, 1, False, reason)))
     assert isinstance(out, CommandAck) and out.reason_code is code
     assert out.reason == ACK_REASON_TEXT[code]
@@ -251,7 +256,7 @@ def test_ack_reason_text_is_classified(reason, code):
 
 @settings(max_examples=200, deadline=None)
 @given(st.floats(-10.0, 5e6), st.integers(0, 300), seqs)
-def test_heartbeat_round_trip(uptime, version, seq):
+def test_heartbeat_round_trip(uptime: float, version: int, seq: int) -> None:
     out = v2_roundtrip(Heartbeat(uptime, version, seq))
     assert isinstance(out, Heartbeat)
     expected = 0.0 if uptime <= 0 else math.floor(uptime * 1000 + 0.5) % 2**32 / 1000
@@ -285,8 +290,23 @@ counts = st.integers(0, 2**20)
     seq=seqs,
 )
 def test_telemetry_round_trip_within_resolution(
-    t, mode, led, cal, armed, fs, att, w, p, rate, good, bad, skipped, last, age, seq
-):
+    t: float,
+    mode: VehicleMode,
+    led: bool,
+    cal: float,
+    armed: bool,
+    fs: Failsafe,
+    att: tuple[float, float, float],
+    w: tuple[float, float, float],
+    p: tuple[float, float, float, float],
+    rate: float,
+    good: int,
+    bad: int,
+    skipped: int,
+    last: int | None,
+    age: float,
+    seq: int,
+) -> None:
     tm = Telemetry(t, mode, led, cal, armed, fs, att, w, p, rate, good, bad, skipped, last,
                    None if last is None else t - age, seq)  # fmt: skip
     out = v2_roundtrip(tm)
@@ -338,7 +358,7 @@ def idle_telemetry() -> Telemetry:
     )
 
 
-def test_telemetry_refuses_other_than_four_pulses_and_non_finite():
+def test_telemetry_refuses_other_than_four_pulses_and_non_finite() -> None:
     base = idle_telemetry()
     v2.encode(base)
     with pytest.raises(ProtocolError, match="4 motor pulses"):
@@ -348,7 +368,7 @@ def test_telemetry_refuses_other_than_four_pulses_and_non_finite():
 
 
 # ----------------------------------------------------------------------------- strict decoding
-def test_strict_decoders_say_what_is_wrong():
+def test_strict_decoders_say_what_is_wrong() -> None:
     good1 = v1.encode_setpoint(Setpoint(0.0, 0.0, 0.0, 1500.0, 0.0))
     with pytest.raises(ProtocolError, match="9 bytes"):
         v1.decode_setpoint(good1[:-1])
@@ -370,7 +390,7 @@ def test_strict_decoders_say_what_is_wrong():
 
 
 # ----------------------------------------------------------------------------- codecs
-def test_codecs_per_protocol_and_side():
+def test_codecs_per_protocol_and_side() -> None:
     c = codec_for("v1", "ground")
     assert c.decoder is None and isinstance(c.encoder, v1.V1Encoder)
     c = codec_for("v1", "vehicle")
@@ -386,7 +406,7 @@ def test_codecs_per_protocol_and_side():
         vehicle_encoder().encode(Setpoint(0.0, 0.0, 0.0, 1500.0, 0.0))
 
 
-def test_each_side_drops_the_other_sides_messages():
+def test_each_side_drops_the_other_sides_messages() -> None:
     sp = v2.encode(Setpoint(0.0, 0.0, 0.0, 1500.0, 0.0))
     hb = v2.encode(Heartbeat(1.0))
     g = ground_decoder()

@@ -30,14 +30,14 @@ def level(t: float) -> ImuSample:
     return ImuSample(t=t, roll=0.0, pitch=0.0, yaw=0.0, p=0.0, q=0.0, r=0.0)
 
 
-def test_decoders_and_encoders_satisfy_the_autopilot_seam():
+def test_decoders_and_encoders_satisfy_the_autopilot_seam() -> None:
     dec: MessageDecoder = vehicle_decoder()
     enc: MessageEncoder = vehicle_encoder()
     dec1: MessageDecoder = v1.V1Decoder()
     assert dec and enc and dec1
 
 
-def test_arm_refused_while_calibrating_then_accepted_over_v2_bytes():
+def test_arm_refused_while_calibrating_then_accepted_over_v2_bytes() -> None:
     up, down = ground_encoder(), ground_decoder()
     dec = vehicle_decoder()
     ap = Autopilot(
@@ -79,7 +79,7 @@ def test_arm_refused_while_calibrating_then_accepted_over_v2_bytes():
     assert math.isclose(tm.loop_rate_hz, 401 / 2.5, abs_tol=0.05)  # 401 loops in 2.5 s
 
 
-def test_garbage_on_the_link_shows_in_telemetry_counters():
+def test_garbage_on_the_link_shows_in_telemetry_counters() -> None:
     dec = vehicle_decoder()
     ap = Autopilot(autopilot_params_for(HORC250, calibration_delay_s=0.0), decoder=dec)
     good = v2.encode(Setpoint(0.0, 0.0, 0.0, 1100.0, 0.0, seq=5))
@@ -91,7 +91,7 @@ def test_garbage_on_the_link_shows_in_telemetry_counters():
     assert ap.status(0.0).setpoints_accepted == 1
 
 
-def test_v1_setpoints_reach_the_autopilot_in_degrees():
+def test_v1_setpoints_reach_the_autopilot_in_degrees() -> None:
     codec = codec_for("v1", "vehicle")
     assert codec.decoder is not None and codec.encoder is None
     ap = Autopilot(autopilot_params_for(HORC250), decoder=codec.decoder)
