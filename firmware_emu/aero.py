@@ -194,6 +194,18 @@ HORC_PROP = Propeller(diameter_m=0.127, pitch_m=3.0 * 0.0254)
 WAKE_SPREAD_RATE = 0.08
 WAKE_MIXING_ONSET_M = 0.127
 
+# Merging of one vehicle's slipstreams (estimate). The top-hat jets above stay separate and
+# sharp-edged however far below; really the four jets of a quadrotor touch once their radius
+# reaches half the hub spacing (0.088 m for the HORC quad, at ≈ 0.6 m below by `slipstream`)
+# and merge into one smooth column (Jain et al. 2019, "Modeling of aerodynamic disturbances for
+# proximity flight of multirotors", ICUAS, observe a single jet a few diameters below). A merged
+# column loads a lower vehicle's rotors alike, so `merge_wake_factors` blends the per-rotor
+# factors into their mean: separate above ``WAKE_MERGE_START_M``, merged below
+# ``WAKE_MERGE_END_M``. Without it a vehicle 1 m under another is torqued by the edges of jets
+# that have in fact merged.
+WAKE_MERGE_START_M = 0.3
+WAKE_MERGE_END_M = 0.9
+
 
 @dataclass(frozen=True)
 class Slipstream:
@@ -332,6 +344,24 @@ def wake_thrust_factors(
             loss /= cover
         factors.append(1.0 - loss)
     return tuple(factors)
+
+
+def merge_wake_factors(
+    factors: Sequence[float],
+    separation_m: float,
+    start_m: float = WAKE_MERGE_START_M,
+    end_m: float = WAKE_MERGE_END_M,
+) -> tuple[float, ...]:
+    """Per-rotor factors blended toward their mean as the upper's jets merge (see above).
+
+    ``separation_m``: how far the upper vehicle's rotor plane is above the lower's. The mean,
+    hence the total thrust loss, is unchanged; only its spread over the rotors shrinks.
+    """
+    if not factors:
+        return ()
+    w = min(max((separation_m - start_m) / (end_m - start_m), 0.0), 1.0)
+    mean = sum(factors) / len(factors)
+    return tuple((1.0 - w) * f + w * mean for f in factors)
 
 
 def wake_thrust_factor(

@@ -22,7 +22,14 @@ import numpy as np
 from firmware_emu.autopilot import Mode as ApMode
 from firmware_emu.autopilot import autopilot_params_for
 from firmware_emu.dynamics import PSI
-from firmware_emu.scenarios.base import Recording, ScenarioResult, ScenarioSpec, VehicleRecord
+from firmware_emu.scenarios.base import (
+    AfterCoupling,
+    Recording,
+    ScenarioResult,
+    ScenarioSpec,
+    VehicleRecord,
+)
+from firmware_emu.sim_coupling import coupling_plan, station_config, world_coupling
 from firmware_emu.simlog import SimLog
 from firmware_emu.vehicles import VehicleParams
 from firmware_emu.world import World, WorldConfig
@@ -30,6 +37,7 @@ from groundstation.control.highlevel import HLParams
 from groundstation.control.limits import Limits
 from groundstation.control.pd import PDGains
 from groundstation.control.thrust_map import ThrustMap
+from groundstation.fleet import GroundStation
 from groundstation.mocap import MocapFrame
 from groundstation.protocol.messages import Command, CommandKind, Setpoint
 from groundstation.station import VehicleStation
@@ -102,7 +110,12 @@ def run_scenario(
     cfg = config or SimConfig()
     rng = np.random.default_rng(cfg.seed)
     flight_s = cfg.flight_s if cfg.flight_s is not None else spec.flight_s
-    world = World(WorldConfig(cfg.ll_rate_hz, cfg.plant_rate_hz), rng)
+    cs = spec.coupling
+    world = World(
+        WorldConfig(cfg.ll_rate_hz, cfg.plant_rate_hz, wake=cs is not None and cs.wake),
+        rng,
+        coupling=None if cs is None else world_coupling(cs),
+    )
     stations: dict[str, VehicleStation] = {}
     links: dict[str, DelayLine] = {}
     rec = Recording()
@@ -111,12 +124,21 @@ def run_scenario(
             {} if spec.calibration_s is None else {"calibration_delay_s": spec.calibration_s}
         )
         ap_params = autopilot_params_for(vs.params, **overrides)
-        world.add_vehicle(vs.name, vs.params, vs.start, vs.yaw, spec.imu, ap_params)
+        v = world.add_vehicle(vs.name, vs.params, vs.start, vs.yaw, spec.imu, ap_params)
+        st_cfg = None
+        if cs is not None and vs.name in (cs.upper, cs.lower):
+            st_cfg = station_config(cs, v.params)
         stations[vs.name] = VehicleStation(
-            vs.name, hl_params_for(vs.params, vs.gains or spec.gains)
+            vs.name, hl_params_for(v.params, vs.gains or spec.gains), st_cfg
         )
         links[vs.name] = DelayLine(spec, rng)
         rec.vehicles[vs.name] = VehicleRecord()
+    gs = GroundStation(stations)
+    plan = None
+    if cs is not None:
+        bare = {vs.name: vs.params for vs in spec.vehicles}
+        plan = coupling_plan(cs, bare[cs.upper], bare[cs.lower])
+    after = [] if cs is None else sorted(cs.after, key=lambda a: a.delay_s)
     hl_every = max(1, round(cfg.ll_rate_hz / spec.hl_rate_hz))
     log_every = max(1, round(cfg.ll_rate_hz / cfg.log_rate_hz))
     status_every = max(1, round(cfg.ll_rate_hz / cfg.status_rate_hz))
@@ -142,30 +164,42 @@ def run_scenario(
             break
         if t_flight is not None and tau >= flight_s - 1e-9:
             break
-        # -- high level: mocap → station → link ----------------------------------------
+        # -- high level: mocap → ground station → links ----------------------------------
         if k % hl_every == 0:
             while wp_next < len(waypoints) and t_flight is not None and waypoints[wp_next].t <= tau:
                 w = waypoints[wp_next]
-                stations[w.vehicle].goto(w.position, w.yaw)
+                gs.goto(t, w.vehicle, w.position, w.yaw, w.velocity)
                 wp_next += 1
-            for name, st in stations.items():
+            if plan is not None and cs is not None and t_flight is not None:
+                if cs.start_t <= tau and plan.upper not in gs.plans:
+                    gs.start_intercept(t, plan)
+                t_c = gs.coupled_at.get(plan.upper)
+                while after and t_c is not None and t >= t_c + after[0].delay_s:
+                    _after_coupling(gs, plan.upper, after.pop(0), t)
+            frames = {}
+            for name in stations:
                 y = world.vehicles[name].state
                 noise = rng.normal(0.0, cfg.mocap_sigma_m, 3)
-                frame = MocapFrame(
+                frames[name] = MocapFrame(
                     t,
                     (float(y[0] + noise[0]), float(y[1] + noise[1]), float(y[2] + noise[2])),
                     float(y[PSI] + rng.normal(0.0, cfg.mocap_yaw_sigma_rad)),
                 )
-                tick = st.tick(t, frame)
+            ticks = gs.tick(t, frames)
+            if plan is not None and math.isnan(rec.coupling_detected_t):
+                rec.coupling_detected_t = gs.coupled_at.get(plan.upper, math.nan)
+            for name, tick in ticks.items():
                 for e in tick.events:
                     event(t, e)
+                for c in tick.commands:
+                    links[name].send(t, c)
                 links[name].send(t, tick.setpoint)
                 vr = rec.vehicles[name]
                 sat = tick.hl is not None and tick.hl.saturation.any
                 vr.hl_t.append(tau)
                 vr.hl_saturated.append(bool(sat))
                 if log is not None:
-                    log.hl_tick(t, name, frame, tick)
+                    log.hl_tick(t, name, frames[name], tick)
         # -- links deliver; the autopilots act on what arrived --------------------------
         for name, link in links.items():
             ap = world.vehicles[name].autopilot
@@ -197,6 +231,11 @@ def run_scenario(
                     rec.events.append((t_flight + p.t, f"{p.vehicle}: push {p.force_n} N"))
         # -- low level and physics ------------------------------------------------------
         world.step()
+        if world.events:  # contacts: captures and failed attempts
+            for te, text in world.events:
+                event(te, text)
+            world.events.clear()
+            rec.captures = list(world.captures)
         k += 1
         if k % log_every == 0:
             tt = world.t
@@ -206,10 +245,10 @@ def run_scenario(
                 if t_flight is not None:
                     if not vr.airborne and v.state[2] > LIFTOFF_Z_M + v.plant.ground_z_or_zero:
                         vr.airborne = True
-                        vr.contact_steps_at_takeoff = v.plant.contact.steps
+                        vr.contact_steps_at_takeoff = world.contact_steps(name)
                     vr.t.append(tau_now)
                     vr.state.append(v.state[:12].copy())
-                    vr.pos_sp.append(stations[name].pos_sp.copy())
+                    vr.pos_sp.append(stations[name].reference_pos.copy())
                     vr.pulses_us.append(v.pulses_us)
                 if log is not None:
                     log.vehicle_sample(tt, name, v)
@@ -220,8 +259,11 @@ def run_scenario(
             progress(world.t, expected_total)
     for name, v in world.vehicles.items():
         vr = rec.vehicles[name]
-        vr.contact_steps_end = v.plant.contact.steps if vr.airborne else vr.contact_steps_at_takeoff
-        rec.vehicles[name].max_impact_speed_m_s = v.plant.contact.max_impact_speed_m_s
+        steps = world.contact_steps(name)
+        vr.contact_steps_end = steps if vr.airborne else vr.contact_steps_at_takeoff
+        rec.vehicles[name].max_impact_speed_m_s = max(
+            v.plant.contact.max_impact_speed_m_s, v.body_plant.contact.max_impact_speed_m_s
+        )
     if t_flight is None:
         result = ScenarioResult(spec.name, cfg.seed, False, (), {"flight_started": 0.0})
     else:
@@ -231,3 +273,16 @@ def run_scenario(
     if log is not None:
         log.result(world.t, result)
     return SimRun(spec, cfg, rec, result, world.t)
+
+
+def _after_coupling(gs: GroundStation, upper: str, a: AfterCoupling, t: float) -> None:
+    """One post-capture action of the scenario, on the coupled stack's upper station."""
+    st = gs.stations[upper]
+    if not gs.is_coupled(upper):
+        return
+    if a.action == "land":
+        gs.land(upper)
+        return
+    base = st.track.pos if a.relative else np.zeros(3)
+    pos = base + np.asarray(a.position, dtype=float)
+    gs.goto(t, upper, (float(pos[0]), float(pos[1]), float(pos[2])), st.yaw_sp)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from firmware_emu.scenarios.base import ScenarioResult, ScenarioSpec
+from firmware_emu.scenarios.coupling import intercept, intercept_maneuver, static_coupling
 from firmware_emu.scenarios.flights import (
     broadcast_latency,
     hover,
@@ -20,6 +21,9 @@ SCENARIOS: dict[str, Callable[[], ScenarioSpec]] = {
     "push": push,
     "two-vehicles": two_vehicles,
     "broadcast-latency": broadcast_latency,
+    "static-coupling": static_coupling,
+    "intercept": intercept,
+    "intercept-maneuver": intercept_maneuver,
 }
 OPEN_LOOP = ("luukkonen2011",)
 

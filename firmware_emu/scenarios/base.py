@@ -5,13 +5,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from firmware_emu.imu import ImuParams
 from firmware_emu.scenarios.metrics import Criterion
 from firmware_emu.vehicles import HORC250, VehicleParams
+from groundstation.control.intercept import InterceptParams
 from groundstation.control.pd import PDGains
+from groundstation.control.schedule import GainSchedule
+from groundstation.control.trim import TrimParams
 
 
 @dataclass(frozen=True)
@@ -25,12 +29,14 @@ class VehicleSetup:
 
 @dataclass(frozen=True)
 class Waypoint:
-    """At flight time ``t`` [s], send ``vehicle`` to ``position`` [m] with ``yaw`` [rad]."""
+    """At flight time ``t`` [s], send ``vehicle`` to ``position`` [m] with ``yaw`` [rad]; with a
+    ``velocity`` the set point then moves on from ``position`` at that velocity."""
 
     t: float
     vehicle: str
     position: tuple[float, float, float]
     yaw: float = 0.0
+    velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)  # set point moves from t [m/s]
 
 
 @dataclass(frozen=True)
@@ -57,6 +63,43 @@ class LatencyModel:
         if self.jitter_s <= 0.0:
             return self.mean_s
         return max(0.0, self.mean_s + float(rng.uniform(-self.jitter_s, self.jitter_s)))
+
+
+@dataclass(frozen=True)
+class AfterCoupling:
+    """``delay_s`` after the ground station detects the coupling: fly the stack somewhere.
+
+    ``action`` "goto": the upper to ``position`` [m] (relative to where it was at detection if
+    ``relative``); "land": put the lower vehicle on the ground.
+    """
+
+    delay_s: float
+    action: str = "goto"
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    relative: bool = True
+
+
+@dataclass(frozen=True)
+class CouplingSpec:
+    """A mid-flight coupling in a scenario (THESIS-NOTES §7–§8): who, how, and the laws.
+
+    At flight time ``start_t`` the ``upper`` starts the interception law toward ``lower``. The
+    world applies the magnets, capture envelope and (if ``wake``) the wake; the ground station
+    flies the stack with the joint controller once it detects the coupling, then ``after``.
+    """
+
+    upper: str
+    lower: str
+    start_t: float  # flight time the chaser starts its interception [s]
+    schedule: GainSchedule  # interception gains (thesis 3.3.3)
+    joint_schedule: GainSchedule  # joint-controller gains
+    intercept: InterceptParams = field(default_factory=InterceptParams)
+    lower_active: bool = True  # False: the lower's motors go off at capture
+    wake: bool = True  # the world's wake model (aero.py)
+    downwash_ff: bool = True  # the ground station's downwash feed-forward
+    trim: TrimParams | None = field(default_factory=TrimParams)  # station integral trim
+    after: tuple[AfterCoupling, ...] = ()
+    magnet: bool = True  # magnet pull before contact
 
 
 @dataclass
@@ -94,6 +137,8 @@ class Recording:
     t_flight_start: float = math.nan  # simulated time of the flight's τ = 0 [s]
     vehicles: dict[str, VehicleRecord] = field(default_factory=dict)
     events: list[tuple[float, str]] = field(default_factory=list)
+    captures: list[Any] = field(default_factory=list)  # world_coupling.CaptureEvent, every contact
+    coupling_detected_t: float = math.nan  # when the ground station saw it [s, simulated time]
 
 
 @dataclass(frozen=True)
@@ -130,3 +175,4 @@ class ScenarioSpec:
     imu: ImuParams = field(default_factory=ImuParams)
     calibration_s: float | None = None  # autopilot calibration delay; None → its default (40 s)
     figure: str = ""  # the thesis figure it mirrors
+    coupling: CouplingSpec | None = None

@@ -1,0 +1,124 @@
+"""The ground station for several vehicles: one tick for all of them, interception and coupling.
+
+Each `VehicleStation` flies one vehicle; `GroundStation` ticks them together so that each sees
+the others' tracks (interception, downwash feed-forward), starts an interception from a
+`CouplingPlan`, and decides from motion capture alone when a capture has happened
+(`control.joint.CouplingDetector`: the two bodies hold the coupled geometry and move as one).
+Then both stations switch to COUPLED: the upper's computes the joint controller for the stack
+and hands the lower's station its share. Pure: time and frames are arguments.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from groundstation.control.intercept import InterceptParams
+from groundstation.control.joint import CouplingDetector, DetectorParams, JointParams
+from groundstation.control.schedule import GainSchedule
+from groundstation.mocap import MocapFrame
+from groundstation.station import Mode, StationTick, Track, VehicleStation
+
+TARGET_MANEUVER = "target_maneuver"  # the event a new set point of a chased vehicle raises
+
+
+@dataclass(frozen=True)
+class CouplingPlan:
+    """Who couples onto whom, with which laws and schedules."""
+
+    upper: str  # the chaser, on top once coupled
+    lower: str  # the target
+    intercept: InterceptParams
+    schedule: GainSchedule  # interception gains (thesis 3.3.3)
+    joint: JointParams
+    joint_schedule: GainSchedule  # joint-controller gains after coupling
+    detector: DetectorParams = field(default_factory=DetectorParams)
+
+
+class GroundStation:
+    """All vehicles' stations, ticked together."""
+
+    def __init__(self, stations: Mapping[str, VehicleStation]) -> None:
+        self.stations = dict(stations)
+        self.plans: dict[str, CouplingPlan] = {}
+        self._detectors: dict[str, CouplingDetector] = {}
+        self.coupled_at: dict[str, float] = {}  # upper → time the coupling was detected [s]
+
+    # -- operator requests -------------------------------------------------------------
+    def goto(
+        self,
+        t: float,
+        name: str,
+        position: tuple[float, float, float],
+        yaw: float = 0.0,
+        velocity: tuple[float, float, float] | None = None,
+    ) -> None:
+        """Send ``name`` to a set point (moving from now at ``velocity``); chasers are told."""
+        self.stations[name].goto(position, yaw, velocity, t_ref=t)
+        for chaser, plan in self.plans.items():
+            st = self.stations[chaser]
+            if plan.lower == name and st.mode is Mode.INTERCEPT:
+                if st.tracker is not None:
+                    st.tracker.maneuver(t)
+                if st.scheduler is not None:
+                    for msg in st.scheduler.notify(t, TARGET_MANEUVER):
+                        st.note(f"{chaser}: {msg}")
+
+    def land(self, name: str) -> None:
+        self.stations[name].land()
+
+    def start_intercept(self, t: float, plan: CouplingPlan) -> None:
+        """The chaser starts the interception law toward the target."""
+        self.plans[plan.upper] = plan
+        self._detectors[plan.upper] = CouplingDetector(plan.joint.linkage_offset_m, plan.detector)
+        self.stations[plan.upper].intercept(t, plan.lower, plan.intercept, plan.schedule)
+
+    def is_coupled(self, name: str) -> bool:
+        return self.stations[name].mode is Mode.COUPLED
+
+    # -- the tick ------------------------------------------------------------------------
+    def tick(self, t: float, frames: Mapping[str, MocapFrame | None]) -> dict[str, StationTick]:
+        """One high-level step of every vehicle with its newest frame (missing: none)."""
+        tracks = {n: st.observe(t, frames.get(n)) for n, st in self.stations.items()}
+        for upper, plan in self.plans.items():
+            if upper not in self.coupled_at:
+                self._detect(t, plan, tracks)
+        uppers = [n for n, st in self.stations.items() if st.mode is Mode.COUPLED and st.upper_role]
+        order = uppers + [n for n in self.stations if n not in uppers]
+        out: dict[str, StationTick] = {}
+        for n in order:
+            st = self.stations[n]
+            out[n] = st.command(t, tracks)
+            if n in uppers and st.target is not None:
+                self._hand_over(st, self.stations[st.target])
+        return {n: out[n] for n in self.stations}
+
+    def _detect(self, t: float, plan: CouplingPlan, tracks: Mapping[str, Track]) -> None:
+        up, lo = self.stations[plan.upper], self.stations[plan.lower]
+        if up.mode is not Mode.INTERCEPT:
+            return
+        tu, tl = tracks[plan.upper], tracks[plan.lower]
+        if not self._detectors[plan.upper].update(tu.pos - tl.pos, tu.vel - tl.vel):
+            return
+        self.coupled_at[plan.upper] = t
+        d = tu.pos - tl.pos
+        up.note(
+            f"{plan.upper}: coupling detected from motion capture (dz {d[2]:.3f} m, "
+            f"lateral {1e3 * math.hypot(d[0], d[1]):.0f} mm)"
+        )
+        up.couple(t, plan.lower, True, plan.joint, plan.joint_schedule)
+        lo.couple(t, plan.upper, False, plan.joint)
+
+    @staticmethod
+    def _hand_over(up: VehicleStation, lo: VehicleStation) -> None:
+        """Give the lower's station its share of the joint output (or idle it with the upper)."""
+        if up.mode is not Mode.COUPLED:
+            if lo.mode is Mode.COUPLED:
+                lo.idle()
+            return
+        lo.joint_out = up.joint_out
+        off = 0.0 if up.joint is None else up.joint.linkage_offset_m
+        lo.reference_pos = up.reference_pos - np.array([0.0, 0.0, off])
