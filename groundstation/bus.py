@@ -29,6 +29,9 @@ class LinkView:
     tx_bytes_per_s: float
     budget_bytes_per_s: float  # baud / 10
     reconnects: int = 0
+    rx_silent_s: float | None = None  # since the last byte received (None: nothing yet) [s]
+    dropped_bytes: int = 0  # bytes the port would not take (or written while it was down)
+    last_error: str = ""  # why the link was lost, while it is
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,9 @@ class VehicleView:
     thrust_cmd_us: float | None
     saturated: bool = False
     mocap_age_s: float | None = None
+    reference_position: tuple[float, float, float] | None = None  # tracked this tick [m]
+    #   (the landing ramp, the docking aim: differs from position_sp outside goto/hold)
+    setpoints_sent: bool = True  # False while the link is down or motion capture is stale
 
 
 @dataclass(frozen=True)
@@ -69,6 +75,8 @@ class Snapshot:
     hl_period_error_p99_s: float | None = None
     scenario: str | None = None
     gains: dict[str, dict[str, tuple[float, float, float]]] = field(default_factory=dict)
+    hl_overruns: int = 0  # periods longer than twice nominal since start
+    log_path: str | None = None  # the MCAP file the runtime writes
 
 
 @dataclass(frozen=True)

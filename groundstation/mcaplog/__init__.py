@@ -26,6 +26,8 @@ from groundstation.mcaplog.schemas import SCHEMAS, LogLevel, validation_errors
 from groundstation.mcaplog.topics import (
     EVENTS_TOPIC,
     GLOBAL_TOPICS,
+    LOOP_TOPIC,
+    OPERATOR_TOPIC,
     SCENARIO_RESULT_TOPIC,
     VEHICLE_STREAMS,
     McapLogError,
@@ -39,6 +41,8 @@ from groundstation.mcaplog.writer import LogWriter, encode_json
 __all__ = [
     "EVENTS_TOPIC",
     "GLOBAL_TOPICS",
+    "LOOP_TOPIC",
+    "OPERATOR_TOPIC",
     "SCENARIO_RESULT_TOPIC",
     "SCHEMAS",
     "VEHICLE_STREAMS",

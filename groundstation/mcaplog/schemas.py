@@ -247,6 +247,54 @@ _RAW_BYTES = _obj(
     description="Raw serial bytes as read or written, for replay and protocol debugging",
 )
 
+_STATION_STATE = _obj(
+    {
+        "t": _num("runtime clock [s]"),
+        "mode": {"type": "string", "description": "idle | hold | goto | land | intercept | ..."},
+        "position_estimate": _vec3("alpha-beta filtered position [m]"),
+        "velocity_estimate": _vec3("alpha-beta velocity [m/s]"),
+        "position_setpoint": _vec3("operator set point [m]"),
+        "yaw_setpoint": _num("[rad]"),
+        "sent": {"type": "boolean", "description": "a set point went out on the link this tick"},
+        "mocap_age_s": {"type": ["number", "null"], "description": "age of the newest frame [s]"},
+    },
+    required=["t", "mode", "position_estimate", "velocity_estimate", "position_setpoint", "sent"],
+    additional=True,
+    title="quadlink.StationState",
+    description="The ground station's high-level tick for one vehicle: mode, estimate, set point",
+)
+
+_OPERATOR_REQUEST = _obj(
+    {
+        "t": _num("runtime clock [s]"),
+        "kind": {"type": "string", "description": "SetTarget | VehicleAction | SetGains | ..."},
+        "request": {"type": "object", "additionalProperties": True},
+        "phase": {"type": "string", "enum": ["request", "result"]},
+        "ok": {"type": ["boolean", "null"]},
+        "message": {"type": "string"},
+    },
+    required=["t", "kind", "request", "phase"],
+    title="quadlink.OperatorRequest",
+    description="An operator request as received, and the runtime's answer (refusals say why)",
+)
+
+_LOOP_STATS = _obj(
+    {
+        "t": _num("runtime clock [s]"),
+        "rate_hz": _num("nominal high-level rate [Hz]"),
+        "ticks": {"type": "integer", "minimum": 0},
+        "period_error_p50_s": {"type": ["number", "null"]},
+        "period_error_p99_s": {"type": ["number", "null"]},
+        "period_error_max_s": _num("[s]"),
+        "overruns": {"type": "integer", "minimum": 0, "description": "periods > 2x nominal"},
+        "cpu_s": _num("user + system CPU time of the runtime process [s]"),
+    },
+    required=["t", "rate_hz", "ticks", "period_error_p50_s", "period_error_p99_s"],
+    additional=True,
+    title="quadlink.LoopStats",
+    description="Timing of the ground station's high-level loop since it started",
+)
+
 SCHEMAS: dict[str, JsonSchema] = {
     "foxglove.PoseInFrame": _POSE_IN_FRAME,
     "foxglove.Log": _LOG,
@@ -259,6 +307,9 @@ SCHEMAS: dict[str, JsonSchema] = {
     "quadlink.ScenarioResult": _SCENARIO_RESULT,
     "quadlink.LinkStats": _LINK_STATS,
     "quadlink.RawBytes": _RAW_BYTES,
+    "quadlink.StationState": _STATION_STATE,
+    "quadlink.OperatorRequest": _OPERATOR_REQUEST,
+    "quadlink.LoopStats": _LOOP_STATS,
 }
 
 

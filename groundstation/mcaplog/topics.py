@@ -35,14 +35,19 @@ VEHICLE_STREAMS: dict[str, str] = {
     "link": "quadlink.LinkStats",  # link counters
     "serial/rx": "quadlink.RawBytes",  # bytes received on the vehicle's (or station's) port
     "serial/tx": "quadlink.RawBytes",  # bytes written to it
+    "station": "quadlink.StationState",  # the ground station's per-tick decision (mode, estimate)
 }
 
 EVENTS_TOPIC = "/events"
 SCENARIO_RESULT_TOPIC = "/scenario/result"
+OPERATOR_TOPIC = "/operator"
+LOOP_TOPIC = "/runtime/loop"
 
 GLOBAL_TOPICS: dict[str, str] = {
     EVENTS_TOPIC: "foxglove.Log",
     SCENARIO_RESULT_TOPIC: "quadlink.ScenarioResult",
+    OPERATOR_TOPIC: "quadlink.OperatorRequest",  # what the operator asked, and the answer
+    LOOP_TOPIC: "quadlink.LoopStats",  # the ground station's high-level loop timing
 }
 
 _VEHICLE_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
@@ -94,6 +99,7 @@ class VehicleTopics:
     link: str
     serial_rx: str
     serial_tx: str
+    station: str
 
     @classmethod
     def of(cls, vehicle: str) -> VehicleTopics:

@@ -1,0 +1,102 @@
+"""Motion-capture sources: the interface the runtime reads, and the emulator's UDP feed.
+
+A `MocapSource` hands out `(vehicle name, MocapFrame)` pairs with frame times already on the
+runtime's clock, and a descriptor to wait on. `UdpMocapSource` binds a UDP port and decodes the
+emulator's MAVLink ATT_POS_MOCAP datagrams (groundstation.mocap.mavlink); a Vicon source (the
+DataStream SDK, or a Vicon→MAVLink bridge, which this one already reads) comes later behind the
+same interface. Capture times stay the tracker's (regular, jitter-free spacing for the
+velocity filter), shifted onto the local clock by the lower envelope of (receive − capture)
+(`ClockMapper`), which also notices a tracker (or emulator) restarted with its clock at zero.
+"""
+
+from __future__ import annotations
+
+import socket
+from collections.abc import Mapping
+from typing import Protocol
+from urllib.parse import urlparse
+
+from groundstation.mocap import MocapFrame
+from groundstation.mocap.mavlink import MocapDecoder
+from groundstation.runtime_stats import ClockMapper
+
+
+class MocapError(ValueError):
+    """A bad motion-capture URL or configuration; the message says what is expected."""
+
+
+class MocapSource(Protocol):
+    def fileno(self) -> int | None: ...
+
+    def poll(self, now: float) -> list[tuple[str, MocapFrame]]:
+        """Every frame that arrived since the last call, oldest first (never blocks)."""
+        ...
+
+    def close(self) -> None: ...
+
+
+def parse_udp_url(url: str) -> tuple[str, int]:
+    """("127.0.0.1", 14560) from "udp://127.0.0.1:14560" (host defaults to 127.0.0.1)."""
+    u = urlparse(url)
+    if u.scheme != "udp" or u.port is None:
+        raise MocapError(f"motion capture URL must look like udp://HOST:PORT, got {url!r}")
+    return u.hostname or "127.0.0.1", u.port
+
+
+class UdpMocapSource:
+    """ATT_POS_MOCAP over UDP; the MAVLink system id names the body (`ids`: id → vehicle)."""
+
+    def __init__(self, url: str, ids: Mapping[int, str]) -> None:
+        self.url = url
+        self.ids = dict(ids)
+        host, port = parse_udp_url(url)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            self.sock.bind((host, port))
+        except OSError as e:
+            self.sock.close()
+            raise MocapError(f"cannot listen for motion capture on {url}: {e}") from None
+        self.sock.setblocking(False)
+        self.decoder = MocapDecoder()
+        self.clocks: dict[str, ClockMapper] = {}
+        self.unknown_ids: set[int] = set()
+        self.frames = 0
+        self.clock_resets = 0
+
+    def fileno(self) -> int | None:
+        return self.sock.fileno()
+
+    def poll(self, now: float) -> list[tuple[str, MocapFrame]]:
+        out: list[tuple[str, MocapFrame]] = []
+        while True:
+            try:
+                data = self.sock.recv(2048)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                break
+            for sysid, f in self.decoder.feed(data):
+                name = self.ids.get(sysid)
+                if name is None:
+                    self.unknown_ids.add(sysid)
+                    continue
+                clock = self.clocks.setdefault(name, ClockMapper(window_s=5.0))
+                if clock.observe(now, f.t):
+                    self.clock_resets += 1
+                local = clock.to_local(f.t)
+                out.append((name, MocapFrame(local, f.position, f.yaw, f.valid)))
+                self.frames += 1
+        return out
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def open_mocap(url: str | None, ids: Mapping[int, str]) -> UdpMocapSource | None:
+    """The source for `url` (None: no motion capture)."""
+    if url is None:
+        return None
+    if url.startswith("udp://"):
+        return UdpMocapSource(url, ids)
+    raise MocapError(f"unknown motion capture source {url!r}; supported: udp://HOST:PORT")

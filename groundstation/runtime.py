@@ -1,0 +1,523 @@
+"""The real-time shell around `StationCore`: clock, ports, motion capture, log file, UI pipe.
+
+It decides nothing. One loop, in its own process (`RuntimeProcess`) so that drawing the UI
+never disturbs it:
+
+    wait (select on ports, motion capture, UI pipe) until the next tick is due
+      ├─ bytes from a port      → core.on_rx          (timestamped on arrival)
+      ├─ mocap datagrams        → core.on_mocap
+      └─ UI requests            → core.handle → urgent bytes (kill) written at once
+    tick: core.tick(t) → set point frames → ports; resend/expire commands; reopen lost ports
+    every 1/snapshot_hz: Snapshot → UI;  always: events and answers → UI, records → MCAP
+
+Timing: `select.select` has microsecond timeouts (epoll's are milliseconds). The log file's
+chunk flush (zstd, ~1 s of data) is triggered only right after a tick, never just before
+one. The pipe to the UI is written by a sender thread from a bounded outbox, so a UI that
+stops reading costs snapshots, never the loop's timing. Period error is |Δt_tick − 1/rate|.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gc
+import multiprocessing as mp
+import os
+import resource
+import select
+import signal
+import threading
+import time
+import traceback
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+from groundstation.bus import (
+    EventRecord,
+    RequestResult,
+    RuntimeClient,
+    Shutdown,
+    Snapshot,
+    UiRequest,
+)
+from groundstation.config import StationSettings, VehicleConfig
+from groundstation.links import Link
+from groundstation.mcaplog import LogWriter
+from groundstation.mocap.udp import UdpMocapSource, open_mocap
+from groundstation.runtime_core import StationCore, VehicleLink, ns
+from groundstation.runtime_stats import PeriodStats
+
+SPIN_S = 0.0005  # busy-wait this close to a tick instead of sleeping and handling input
+SHUTDOWN_GRACE_S = 0.6  # after Shutdown, wait this long at most for disarm acks
+
+
+@dataclass(frozen=True)
+class RuntimeOptions:
+    """Everything a runtime process needs (picklable: it crosses to the child process)."""
+
+    vehicles: tuple[VehicleConfig, ...]
+    links: tuple[VehicleLink, ...]
+    mocap_url: str | None = None  # udp://HOST:PORT, or None for no motion capture
+    mocap_ids: tuple[tuple[int, str], ...] = ()  # MAVLink system id → vehicle; default 1, 2, …
+    settings: StationSettings = field(default_factory=StationSettings)
+    log_path: str | None = None  # default: logs/gs-YYYYmmdd-HHMMSS.mcap
+    duration_s: float | None = None  # stop by itself after this long (benchmarks)
+
+    def ids(self) -> dict[int, str]:
+        if self.mocap_ids:
+            return dict(self.mocap_ids)
+        return {i + 1: v.name for i, v in enumerate(self.vehicles)}
+
+    def resolved_log_path(self) -> Path:
+        if self.log_path is not None:
+            return Path(self.log_path)
+        return Path("logs") / time.strftime("gs-%Y%m%d-%H%M%S.mcap")
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """What a finished run measured (sent up the pipe last)."""
+
+    duration_s: float
+    ticks: int
+    rate_hz: float
+    period_error_p50_s: float | None
+    period_error_p99_s: float | None
+    period_error_max_s: float
+    overruns: int
+    cpu_user_s: float
+    cpu_system_s: float
+    log_path: str
+    latency: dict[str, tuple[float | None, float | None]]  # vehicle → (p50, p99) [s]
+    reconnects: dict[str, int]
+    error: str | None = None
+    scheduling: str = "normal"
+
+
+RT_PRIORITY = 20  # SCHED_FIFO priority of the runtime's loop thread (1…99)
+
+
+def apply_scheduling(policy: str, priority: int = RT_PRIORITY) -> str:
+    """Raise the calling thread's scheduling class as far as `policy` and privileges allow;
+    returns what was obtained ("fifo N", "nice N" or "normal")."""
+    if policy == "fifo" and hasattr(os, "sched_setscheduler"):
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            return f"fifo {priority}"
+        except (PermissionError, OSError):
+            pass
+    if policy in ("fifo", "nice"):
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, -10)
+            return "nice -10"
+        except (PermissionError, OSError):
+            pass
+    return "normal"
+
+
+class _Outbox:
+    """Bounded queue to the UI pipe, written by a thread: the loop never blocks on the UI."""
+
+    def __init__(self, conn: Connection | None, max_items: int = 2000) -> None:
+        self.conn = conn
+        self._q: deque[object] = deque(maxlen=max_items)
+        self._snapshot: Snapshot | None = None
+        self._cv = threading.Condition()
+        self._closed = False
+        self.dropped = 0
+        self._thread = threading.Thread(target=self._run, name="ui-outbox", daemon=True)
+        if conn is not None:
+            self._thread.start()
+
+    def put(self, item: object) -> None:
+        if self.conn is None:
+            return
+        with self._cv:
+            if isinstance(item, Snapshot):
+                if self._snapshot is not None:
+                    self.dropped += 1
+                self._snapshot = item  # only the newest matters
+            else:
+                if len(self._q) == self._q.maxlen:
+                    self.dropped += 1
+                self._q.append(item)
+            self._cv.notify()
+
+    def _run(self) -> None:
+        assert self.conn is not None
+        while True:
+            with self._cv:
+                while not self._q and self._snapshot is None and not self._closed:
+                    self._cv.wait()
+                if not self._q and self._snapshot is None and self._closed:
+                    return
+                items = list(self._q)
+                self._q.clear()
+                if self._snapshot is not None:
+                    items.append(self._snapshot)
+                    self._snapshot = None
+            try:
+                for it in items:
+                    self.conn.send(it)
+            except (BrokenPipeError, EOFError, OSError):
+                return
+
+    def close(self, timeout: float = 2.0) -> None:
+        with self._cv:
+            self._closed = True
+            self._cv.notify()
+        if self._thread.is_alive():
+            self._thread.join(timeout)
+
+
+class Runtime:
+    """The shell. `run()` returns when asked to stop (Shutdown, SIGTERM, pipe closed, duration)."""
+
+    def __init__(self, opts: RuntimeOptions, conn: Connection | None = None) -> None:
+        self.opts = opts
+        self.settings = opts.settings
+        self.conn = conn
+        self.core = StationCore(opts.vehicles, opts.links, opts.settings)
+        self.links = {
+            lk.name: Link(lk.url, opts.settings.baud, opts.settings.reconnect_s)
+            for lk in opts.links
+        }
+        self.mocap: UdpMocapSource | None = open_mocap(opts.mocap_url, opts.ids())
+        self.log_path = opts.resolved_log_path()
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        self._flush_clock = 0.0
+        self.writer = LogWriter(
+            self.log_path,
+            clock=lambda: self._flush_clock,
+            metadata={
+                "source": "groundstation runtime",
+                "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                "rate_hz": str(opts.settings.rate_hz),
+                "links": ", ".join(f"{lk.name}={lk.url} ({lk.protocol})" for lk in opts.links),
+                "mocap": opts.mocap_url or "",
+            },
+        )
+        self.outbox = _Outbox(conn)
+        self.period = PeriodStats(opts.settings.dt)
+        self._stop = False
+        self._stop_reason = ""
+        self._t0 = time.monotonic()
+        self._shutdown_t: float | None = None
+        self.scheduling = "normal"
+
+    def now(self) -> float:
+        return time.monotonic() - self._t0
+
+    def stop(self, reason: str = "") -> None:
+        self._stop = True
+        self._stop_reason = reason
+
+    # ----------------------------------------------------------------- I/O helpers
+    def _service_links(self, t: float) -> None:
+        for name, link in self.links.items():
+            ev = link.service(t)
+            if ev is not None:
+                self.core.on_link(t, name, ev.state, ev.detail, link.reconnects)
+
+    def _read_links(self, t: float, ready: set[int] | None) -> None:
+        for name, link in self.links.items():
+            fd = link.fileno()
+            if link.port is None or (ready is not None and fd is not None and fd not in ready):
+                continue
+            data, ev = link.read(t)
+            if data:
+                self.core.on_rx(t, name, data)
+            if ev is not None:
+                self.core.on_link(t, name, ev.state, ev.detail, link.reconnects)
+
+    def _write_links(self, t: float) -> None:
+        for name, link in self.links.items():
+            data = self.core.take_output(t, name)
+            if not data:
+                continue
+            _, ev = link.write(t, data)
+            self.core.on_dropped(name, link.dropped)
+            if ev is not None:
+                self.core.on_link(t, name, ev.state, ev.detail, link.reconnects)
+
+    def _requests(self, t: float) -> None:
+        assert self.conn is not None
+        try:
+            while self.conn.poll():
+                req: UiRequest = self.conn.recv()
+                if isinstance(req, Shutdown):
+                    self._begin_shutdown(t)
+                self.core.handle(t, req)
+        except (EOFError, OSError):
+            self._begin_shutdown(t)
+            self.stop("the UI closed the pipe")
+
+    def _begin_shutdown(self, t: float) -> None:
+        if self._shutdown_t is None:
+            self._shutdown_t = t
+
+    def _publish(self) -> None:
+        events, results, records = self.core.drain()
+        for rec in records:
+            self.writer.write(rec.topic, ns(rec.t), rec.payload)
+        for ev in events:
+            self.outbox.put(ev)
+        for r in results:
+            self.outbox.put(r)
+
+    def _wait_until(self, due: float) -> None:
+        """Handle input until monotonic time `due`; the last `SPIN_S` only spins (input
+        arriving then waits for the tick, so that handling it cannot delay the tick)."""
+        while not self._stop:
+            now = time.monotonic()
+            remaining = due - now - SPIN_S
+            if remaining <= 0.0:
+                while time.monotonic() < due:
+                    pass
+                return
+            rlist: list[Any] = []
+            polled = False
+            for link in self.links.values():
+                fd = link.fileno()
+                if fd is not None:
+                    rlist.append(fd)
+                elif link.port is not None:
+                    polled = True
+            if self.mocap is not None:
+                rlist.append(self.mocap.sock)
+            if self.conn is not None:
+                rlist.append(self.conn)
+            timeout = min(remaining, 0.002) if polled else remaining
+            try:
+                ready, _, _ = select.select(rlist, [], [], timeout)
+            except (InterruptedError, OSError, ValueError):
+                ready = []
+            if not ready and not polled:
+                continue
+            t = self.now()
+            fds = {r if isinstance(r, int) else r.fileno() for r in ready}
+            if self.mocap is not None and self.mocap.sock.fileno() in fds:
+                for name, frame in self.mocap.poll(t):
+                    self.core.on_mocap(t, name, frame)
+            if self.conn is not None and self.conn.fileno() in fds:
+                self._requests(t)
+            self._read_links(t, fds if not polled else None)
+            self._write_links(t)  # kill and other commands go out at once
+
+    # ----------------------------------------------------------------- the loop
+    def run(self) -> RunSummary:
+        s = self.settings
+        dt = s.dt
+        self.scheduling = apply_scheduling(s.scheduling)  # this thread only; the outbox's stays
+        self._t0 = time.monotonic()
+        self._service_links(0.0)
+        self.core.event(0.0, "info", f"runtime: {s.rate_hz:g} Hz, scheduling {self.scheduling}")
+        self._publish()
+        gc.collect()
+        gc.freeze()  # long-lived setup objects out of the collector's way
+        k = 0
+        next_snapshot = 0.0
+        next_loop_rec = 1.0
+        error: str | None = None
+        try:
+            while not self._stop:
+                self._wait_until(self._t0 + k * dt)
+                if self._stop:
+                    break
+                self.period.tick(time.monotonic())
+                t = self.now()
+                self.core.tick(t)
+                self._write_links(t)
+                self.core.service(t)
+                self._service_links(t)
+                if t >= next_snapshot:
+                    next_snapshot = t + 1.0 / s.snapshot_hz
+                    self.outbox.put(self._snapshot(t))
+                if t >= next_loop_rec:
+                    next_loop_rec = t + 1.0
+                    self.core.loop_record(t, *self._pcts(), self._loop_extra())
+                self._publish()
+                self._flush_clock = t  # the log's chunk flush may happen now, after the tick
+                self.writer.maybe_flush()
+                if self.opts.duration_s is not None and t >= self.opts.duration_s:
+                    self._begin_shutdown(t)
+                    self.core.handle(t, Shutdown())
+                if self._shutdown_t is not None and (
+                    not self.core.commands_pending() or t - self._shutdown_t > SHUTDOWN_GRACE_S
+                ):
+                    self.stop(self._stop_reason or "shutdown")
+                k += 1
+                behind = time.monotonic() - (self._t0 + k * dt)
+                if behind > dt:  # a stall: skip the missed ticks rather than burst
+                    k += int(behind / dt)
+        except Exception as e:  # report, then close everything properly
+            error = f"{type(e).__name__}: {e}"
+            self.core.event(self.now(), "error", f"runtime error: {error}")
+            self.outbox.put(EventRecord(self.now(), "error", traceback.format_exc(limit=8)))
+        return self._finish(error)
+
+    def _pcts(self) -> tuple[float | None, float | None]:
+        return self.period.percentile(50), self.period.percentile(99)
+
+    def _loop_extra(self) -> dict[str, Any]:
+        ru = resource.getrusage(resource.RUSAGE_SELF)
+        return {
+            "period_error_max_s": self.period.max_s,
+            "overruns": self.period.overruns,
+            "cpu_s": ru.ru_utime + ru.ru_stime,
+            "outbox_dropped": self.outbox.dropped,
+            "scheduling": self.scheduling,
+        }
+
+    def _snapshot(self, t: float) -> Snapshot:
+        p50, p99 = self._pcts()
+        return self.core.snapshot(
+            t, p50, p99, hl_overruns=self.period.overruns, log_path=str(self.log_path)
+        )
+
+    def _finish(self, error: str | None) -> RunSummary:
+        t = self.now()
+        with contextlib.suppress(Exception):
+            self.core.loop_record(t, *self._pcts(), self._loop_extra())
+            self.core.event(t, "info", f"runtime stopped ({self._stop_reason or 'error'})")
+            self._publish()
+            self.outbox.put(self._snapshot(t))
+        for link in self.links.values():
+            link.close()
+        if self.mocap is not None:
+            self.mocap.close()
+        self.writer.close()
+        ru = resource.getrusage(resource.RUSAGE_SELF)
+        p50, p99 = self._pcts()
+        summary = RunSummary(
+            duration_s=t,
+            ticks=self.core.ticks,
+            rate_hz=self.settings.rate_hz,
+            period_error_p50_s=p50,
+            period_error_p99_s=p99,
+            period_error_max_s=self.period.max_s,
+            overruns=self.period.overruns,
+            cpu_user_s=ru.ru_utime,
+            cpu_system_s=ru.ru_stime,
+            log_path=str(self.log_path),
+            latency={n: v.latency.percentiles() for n, v in self.core.v.items()},
+            reconnects={n: lk.reconnects for n, lk in self.links.items()},
+            error=error,
+            scheduling=self.scheduling,
+        )
+        self.outbox.put(summary)
+        self.outbox.close()
+        return summary
+
+
+def _child_main(conn: Connection, opts: RuntimeOptions) -> None:
+    """Entry point of the runtime process."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when we stop
+    try:
+        rt = Runtime(opts, conn)
+    except Exception as e:
+        with contextlib.suppress(Exception):
+            conn.send(EventRecord(0.0, "error", f"runtime failed to start: {e}"))
+            conn.send(_failed_summary(opts, f"{type(e).__name__}: {e}"))
+        return
+    signal.signal(signal.SIGTERM, lambda *_: rt.stop("SIGTERM"))
+    rt.run()
+    with contextlib.suppress(Exception):
+        conn.close()
+
+
+def _failed_summary(opts: RuntimeOptions, error: str) -> RunSummary:
+    return RunSummary(0.0, 0, opts.settings.rate_hz, None, None, 0.0, 0, 0.0, 0.0,
+                      str(opts.log_path or ""), {}, {}, error)  # fmt: skip
+
+
+class RuntimeProcess(RuntimeClient):
+    """The runtime in a child process (spawned), joined by a pipe: what the UI holds."""
+
+    def __init__(self, opts: RuntimeOptions) -> None:
+        ctx = mp.get_context("spawn")
+        self._conn, child = ctx.Pipe(duplex=True)
+        self.proc = ctx.Process(
+            target=_child_main, args=(child, opts), name="quadlink-runtime", daemon=True
+        )
+        self.proc.start()
+        child.close()
+        self.opts = opts
+        self.summary: RunSummary | None = None
+        self._backlog: list[Snapshot | EventRecord | RequestResult] = []
+        self._ended = False
+
+    @property
+    def pid(self) -> int | None:
+        return self.proc.pid
+
+    def send(self, request: UiRequest) -> None:
+        try:
+            self._conn.send(request)
+        except (BrokenPipeError, EOFError, OSError):
+            self._note_end()
+
+    def _note_end(self) -> None:
+        if not self._ended:
+            self._ended = True
+            code = self.proc.exitcode
+            why = (
+                "" if self.summary is None or not self.summary.error else f": {self.summary.error}"
+            )
+            self._backlog.append(
+                EventRecord(time.monotonic(), "error", f"runtime process ended (exit {code}){why}")
+            )
+
+    def _drain(self) -> None:
+        try:
+            while self._conn.poll():
+                m = self._conn.recv()
+                if isinstance(m, RunSummary):
+                    self.summary = m
+                else:
+                    self._backlog.append(m)
+        except (EOFError, OSError):
+            if self.summary is None:
+                self._note_end()
+
+    def poll(self) -> list[Snapshot | EventRecord | RequestResult]:
+        if not self._conn.closed:
+            self._drain()
+        out, self._backlog = self._backlog, []
+        return out
+
+    def wait(self, predicate: Callable[[], bool], timeout: float, every: float = 0.02) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            time.sleep(every)
+        return predicate()
+
+    def close(self) -> None:
+        """Stop the runtime (see `stop`)."""
+        self.stop()
+
+    def stop(self, timeout: float = 10.0) -> RunSummary | None:
+        """Ask the runtime to stop (disarming armed vehicles), wait for its summary."""
+        if self.proc.is_alive():
+            self.send(Shutdown())
+            end = time.monotonic() + timeout
+            while time.monotonic() < end and self.summary is None and self.proc.is_alive():
+                if not self._conn.closed:
+                    self._drain()
+                time.sleep(0.01)
+            self.proc.join(max(0.1, end - time.monotonic()))
+            if self.proc.is_alive():
+                self.proc.terminate()
+                self.proc.join(2.0)
+        if not self._conn.closed:
+            self._drain()
+            self._conn.close()
+        return self.summary
+
+
+__all__ = ["RunSummary", "Runtime", "RuntimeOptions", "RuntimeProcess", "VehicleLink"]
