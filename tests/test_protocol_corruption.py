@@ -50,7 +50,8 @@ CLASSES = (
 )
 N_FRAMES = 100_000  # corrupted frames per direction per run (the issue's 10^5)
 V1_N_FRAMES = 40_000
-V1_FALSE_ACCEPT_RATE = 0.173  # measured, written in firmware/PROTOCOL.md
+POOL = 20_000  # distinct messages the events draw from
+V1_FALSE_ACCEPT_RATE = 0.170  # measured, written in firmware/PROTOCOL.md
 V1_RATE_TOLERANCE = 0.02
 
 
@@ -194,11 +195,13 @@ def run(
     originals: Sequence[object],
     decoder: object,
     seed: int,
+    n: int,
 ) -> Result:
-    """Feed the corrupted/intact stream built from ``frames`` to ``decoder``; tally the result.
+    """Feed ``n`` events built from the pool ``frames`` to ``decoder``; tally the result.
 
-    ``frames[2i]`` is corrupted (with ``frames[2i+1]`` as the other frame of splices and
-    riffles), ``frames[2i+1]`` follows intact. ``originals[j]`` is the decoded form of frame j.
+    Each event draws two pool frames: the first is corrupted (the second serves as the other
+    frame of splices and riffles), the second follows intact. ``originals[j]`` is the decoded
+    form of frame j.
     Half the events end with an idle gap (``flush``); after one, no intact frame may still be
     waiting. Between gaps an intact frame may be decoded late (behind a truncated frame) but
     never lost or reordered.
@@ -208,7 +211,7 @@ def run(
     flush: Callable[[], Sequence[object]] = decoder.flush  # type: ignore[attr-defined]
     known = set(originals)
     res = Result()
-    n = len(frames) // 2
+    pairs = rng.integers(0, len(frames), (n, 2))
     classes = rng.integers(0, len(CLASSES), n)
     garbage_len = np.where(rng.random(n) < 0.2, rng.integers(1, 24, n), 0)
     dup = rng.random(n) < 0.05
@@ -218,8 +221,9 @@ def run(
     expected: list[object] = []  # intact messages sent, in order, not yet matched
     for i in range(n):
         cls = int(classes[i])
-        bad = corrupt(cls, frames[2 * i], frames[2 * i + 1], rng)
-        good, good_msg = frames[2 * i + 1], originals[2 * i + 1]
+        ia, ib = int(pairs[i, 0]), int(pairs[i, 1])
+        bad = corrupt(cls, frames[ia], frames[ib], rng)
+        good, good_msg = frames[ib], originals[ib]
         chunk = bad + rng.integers(0, 256, int(garbage_len[i]), dtype=np.uint8).tobytes()
         if swap[i] and held is None:  # send this intact frame after the next one
             held = (good, good_msg)
@@ -239,7 +243,7 @@ def run(
         if idle[i]:
             got += flush()
         name = CLASSES[cls]
-        res.borrow_risk += bad == frames[2 * i][:-1] and frames[2 * i][-1] == SYNC
+        res.borrow_risk += bad == frames[ia][:-1] and frames[ia][-1] == SYNC
         res.corrupted += 1
         res.per_class[name] += 1
         wrong = sum(1 for m in got if m not in known)
@@ -274,14 +278,14 @@ def v1_frames(messages: Sequence[Setpoint]) -> tuple[list[bytes], list[object]]:
 def measure(case: str) -> Result:
     """One seeded volume run: "v2 uplink", "v2 downlink" or "v1"."""
     if case == "v2 uplink":
-        frames, orig = v2_frames(uplink_messages(np.random.default_rng(11), 2 * N_FRAMES))
-        return run(frames, orig, vehicle_decoder(), seed=12)
+        frames, orig = v2_frames(uplink_messages(np.random.default_rng(11), POOL))
+        return run(frames, orig, vehicle_decoder(), seed=12, n=N_FRAMES)
     if case == "v2 downlink":
-        frames, orig = v2_frames(downlink_messages(np.random.default_rng(21), 2 * N_FRAMES))
-        return run(frames, orig, ground_decoder(), seed=22)
+        frames, orig = v2_frames(downlink_messages(np.random.default_rng(21), POOL))
+        return run(frames, orig, ground_decoder(), seed=22, n=N_FRAMES)
     if case == "v1":
-        frames, orig = v1_frames(setpoints(np.random.default_rng(31), 2 * V1_N_FRAMES, 20.0))
-        return run(frames, orig, v1.V1Decoder(), seed=32)
+        frames, orig = v1_frames(setpoints(np.random.default_rng(31), POOL, 20.0))
+        return run(frames, orig, v1.V1Decoder(), seed=32, n=V1_N_FRAMES)
     raise ValueError(case)
 
 

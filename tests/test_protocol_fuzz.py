@@ -86,13 +86,16 @@ def decoded(msg: Message) -> object:
 
 
 def reference_v2(dec: V2Decoder, data: bytes) -> list[object]:
-    """The plain machine: `_step` on every byte, with the replay drained after each."""
+    """The plain machine: `_step` on every byte, then on every replay byte, no shortcuts."""
     out: list[object] = []
     for b in data:
         dec._out = []
         dec.counters.bytes_in += 1
         dec._step(b)
-        dec._drain()
+        while dec._ri < dec._rn:
+            c = dec._replay[dec._ri]
+            dec._ri += 1
+            dec._step(c)
         out += dec._out
     return out
 

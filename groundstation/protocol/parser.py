@@ -82,9 +82,9 @@ class V2Decoder:
     def feed(self, data: bytes | bytearray | memoryview) -> Sequence[Message]:
         """Decode ``data``; returns the messages completed by it (possibly none).
 
-        Equivalent to `_step` on each byte in turn (tests check it); two shortcuts only batch
-        what the machine would do anyway: HUNT skips to the next 0xA5 with ``find``, and BODY
-        copies the bytes before a frame's last one in one slice.
+        Equivalent to `_step` on each byte in turn, replay drained after each (tests check it);
+        two shortcuts only batch what the machine would do anyway: HUNT skips to the next 0xA5
+        with ``find``, and BODY copies the bytes before a frame's last one in one slice.
         """
         self._out = []
         buf = bytes(data)
@@ -130,8 +130,25 @@ class V2Decoder:
         return out
 
     def _drain(self) -> None:
+        """Run the replay bytes through the machine (same shortcuts as `feed`)."""
+        rep = self._replay
         while self._ri < self._rn:
-            c = self._replay[self._ri]
+            st = self.state
+            if st is State.HUNT:
+                j = rep.find(SYNC, self._ri, self._rn)
+                if j < 0:
+                    self.counters.bytes_skipped += self._rn - self._ri
+                    self._ri = self._rn
+                    return
+                self.counters.bytes_skipped += j - self._ri
+                self._ri = j
+            elif st is State.BODY:
+                k = min(self._total - self._n, self._rn - self._ri) - 1
+                if k > 0:
+                    self._frame[self._n : self._n + k] = rep[self._ri : self._ri + k]
+                    self._n += k
+                    self._ri += k
+            c = rep[self._ri]
             self._ri += 1
             self._step(c)
 
