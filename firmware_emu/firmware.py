@@ -14,15 +14,11 @@ from dataclasses import dataclass
 
 from firmware_emu.autopilot import Autopilot
 from groundstation.protocol import v1, v2
+from groundstation.protocol.codecs import vehicle_encoder
 from groundstation.protocol.counters import ParserCounters
-from groundstation.protocol.messages import (
-    CommandAck,
-    Failsafe,
-    Heartbeat,
-    Telemetry,
-    VehicleMode,
-)
+from groundstation.protocol.messages import Heartbeat, Telemetry
 from groundstation.protocol.parser import V2Decoder, vehicle_decoder
+from groundstation.protocol.telemetry import TelemetryBuilder
 
 PROTOCOLS = ("v1", "v2")
 
@@ -32,30 +28,36 @@ class FirmwareConfig:
     protocol: str = "v2"  # "v1" (thesis, set points only) or "v2"
     telemetry_rate_hz: float = 10.0
     heartbeat_rate_hz: float = 1.0
+    baud: int = 19200  # serial rate, for the idle-line timeout [bit/s]
+    idle_chars: float = 3.0  # silence that ends a frame attempt [character times] (XBee RO)
 
 
 class _HeartbeatTap:
-    """Decoder adapter: heartbeats are the board's business, the rest goes to the autopilot."""
+    """Decoder adapter: heartbeats are the board's business, the rest goes to the autopilot.
+
+    With ``flush_next`` set, the decoder is also flushed after the bytes are fed (the line
+    went idle), so a frame hiding behind a truncated one is not held back.
+    """
 
     def __init__(self, inner: V2Decoder | v1.V1Decoder) -> None:
         self.inner = inner
         self.last_heartbeat: Heartbeat | None = None
         self.heartbeats = 0
+        self.flush_next = False
 
     def feed(self, data: bytes) -> Sequence[object]:
         out = []
-        for m in self.inner.feed(data):
+        msgs = list(self.inner.feed(data))
+        if self.flush_next:
+            self.flush_next = False
+            msgs += self.inner.flush()
+        for m in msgs:
             if isinstance(m, Heartbeat):
                 self.last_heartbeat = m
                 self.heartbeats += 1
             else:
                 out.append(m)
         return out
-
-
-class _V2AckEncoder:
-    def encode(self, message: CommandAck) -> bytes:
-        return v2.encode(message)
 
 
 class Firmware:
@@ -72,54 +74,33 @@ class Firmware:
         self.decoder = inner
         self.tap = _HeartbeatTap(inner)
         autopilot.decoder = self.tap
-        autopilot.encoder = _V2AckEncoder() if self.config.protocol == "v2" else None
+        autopilot.encoder = vehicle_encoder() if self.config.protocol == "v2" else None
+        self._telemetry = TelemetryBuilder()
         self._next_tlm = autopilot.t_boot
         self._next_hb = autopilot.t_boot
-        self._tlm_seq = 0
         self._hb_seq = 0
-        self._loop_window: list[tuple[float, int]] = []
+        self._last_rx: float | None = None
+        self._idle_s = self.config.idle_chars * 10.0 / self.config.baud
 
     @property
     def counters(self) -> ParserCounters:
         return self.decoder.counters
 
     def receive(self, t: float, data: bytes) -> bytes:
-        """Bytes from the radio at time t; returns reply bytes (acknowledgements)."""
-        if not data:
+        """Bytes from the radio at time t (call every tick, also with none); returns the reply
+        bytes (acknowledgements). After ``idle_chars`` of silence a partial frame is dropped."""
+        if data:
+            self._last_rx = t
+        elif self._last_rx is None or t - self._last_rx < self._idle_s or not self.decoder.pending:
             return b""
+        else:
+            self._last_rx = None
+            self.tap.flush_next = True
         return b"".join(self.autopilot.feed(t, data))
 
     def telemetry(self, t: float) -> Telemetry:
         """A telemetry snapshot of the autopilot and the link counters at time t."""
-        s = self.autopilot.status(t)
-        c = self.decoder.counters
-        pulses = tuple(s.pulses_us[:4]) + (0.0,) * max(0, 4 - len(s.pulses_us))
-        return Telemetry(
-            t=t,
-            mode=VehicleMode[s.mode.name],
-            led_on=s.led_on,
-            calibration_remaining_s=s.calibration_remaining_s,
-            armed=s.armed,
-            failsafe=Failsafe[s.failsafe_stage.name],
-            attitude=s.attitude,
-            rates=s.rates,
-            pulses_us=(pulses[0], pulses[1], pulses[2], pulses[3]),
-            loop_rate_hz=self._loop_rate(t, s.loop_count),
-            frames_good=c.frames_ok,
-            frames_bad=c.frames_bad,
-            bytes_skipped=c.bytes_skipped,
-            last_seq=s.last_seq,
-            last_seq_t=s.last_seq_t,
-            seq=self._tlm_seq,
-        )
-
-    def _loop_rate(self, t: float, loops: int) -> float:
-        w = self._loop_window
-        w.append((t, loops))
-        while len(w) > 2 and t - w[0][0] > 1.0:
-            w.pop(0)
-        dt = t - w[0][0]
-        return (loops - w[0][1]) / dt if dt > 0 else 0.0
+        return self._telemetry.build(t, self.autopilot.status(t), self.decoder.counters)
 
     def outgoing(self, t: float) -> bytes:
         """Telemetry and heartbeats due at time t (v2 only), as bytes for the radio."""
@@ -131,7 +112,6 @@ class Firmware:
             if self._next_tlm <= t:  # fell behind (a stall): skip, do not burst
                 self._next_tlm = t + 1.0 / self.config.telemetry_rate_hz
             out += v2.encode(self.telemetry(t))
-            self._tlm_seq = (self._tlm_seq + 1) & 0xFFFF
         if t >= self._next_hb - 1e-9:
             self._next_hb = max(self._next_hb + 1.0 / self.config.heartbeat_rate_hz, t)
             out += v2.encode(Heartbeat(uptime_s=t - self.autopilot.t_boot, seq=self._hb_seq))

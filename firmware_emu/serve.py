@@ -156,7 +156,7 @@ def serve(opts: ServeOptions) -> int:
     for i, (name, params, start, yaw) in enumerate(setups):
         ap = autopilot_params_for(params, calibration_delay_s=opts.calibration_s)
         v = world.add_vehicle(name, params, start, yaw, imu, ap)
-        fws[name] = Firmware(v.autopilot, FirmwareConfig(protocol=opts.protocol))
+        fws[name] = Firmware(v.autopilot, FirmwareConfig(protocol=opts.protocol, baud=opts.baud))
         up[name] = LinkModel(link_params, rng.spawn(1)[0])
         down[name] = LinkModel(link_params, rng.spawn(1)[0])
         dev = opts.devices[i] if opts.devices else None
@@ -192,8 +192,7 @@ def serve(opts: ServeOptions) -> int:
                     up[name].send(t, rx)
                     log.raw(t, name, "rx", rx)
                 data = up[name].receive(t)
-                reply = fw.receive(t, data) if data else b""
-                reply += fw.outgoing(t)
+                reply = fw.receive(t, data) + fw.outgoing(t)
                 if reply:
                     down[name].send(t, reply)
             world.step()

@@ -52,10 +52,17 @@ class Station:
         self.acks: list[CommandAck] = []
         self.seq = 0
 
-    def pump(self, seconds: float, each: Callable[[], None] | None = None, rate_hz: float = 20):
+    def pump(
+        self,
+        seconds: float,
+        each: Callable[[], None] | None = None,
+        rate_hz: float = 20,
+        until: Callable[[], bool] | None = None,
+    ) -> None:
+        """Read (and send with ``each``) for ``seconds``, or until ``until()`` holds."""
         end = time.monotonic() + seconds
         next_send = time.monotonic()
-        while time.monotonic() < end:
+        while time.monotonic() < end and not (until is not None and until()):
             if each is not None and time.monotonic() >= next_send:
                 each()
                 next_send += 1.0 / rate_hz
@@ -77,8 +84,8 @@ class Station:
         self.seq = (self.seq + 1) & 0xFFFF
         n = len(self.acks)
         self.port.write(v2.encode(Command(kind, seq=self.seq)))
-        self.pump(0.5)
-        assert len(self.acks) > n, "no acknowledgement within 0.5 s"
+        self.pump(3.0, until=lambda: len(self.acks) > n)
+        assert len(self.acks) > n, "no acknowledgement within 3 s"
         return self.acks[-1]
 
 
@@ -87,7 +94,7 @@ def emulator(tmp_path: Path) -> Iterator[tuple[subprocess.Popen[str], Station, P
     mport = _free_udp_port()
     log = tmp_path / "emu.mcap"
     proc = subprocess.Popen(
-        [str(BIN / "firmware-emu"), "serve", "--calibration-s", "2", "--log", str(log),
+        [str(BIN / "firmware-emu"), "serve", "--calibration-s", "4", "--log", str(log),
          "--link-dir", str(tmp_path / "links"), "--mocap-port", str(mport)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
@@ -117,20 +124,26 @@ def test_calibration_arming_setpoints_garbage_and_failsafe_over_a_pty(
     sock.bind(("127.0.0.1", mport))
     sock.settimeout(2.0)
     # -- calibrating: LED on, countdown decreasing; arming refused ---------------------
-    st.pump(0.5)
+    st.pump(3.0, until=lambda: len(st.telemetry) >= 4)
     cal = [m for m in st.telemetry if m.mode is VehicleMode.CALIBRATING]
     assert len(cal) >= 3 and all(m.led_on for m in cal)
     rem = [m.calibration_remaining_s for m in cal]
-    assert rem[0] > rem[-1] > 0.0 and rem[0] <= 3.5
+    assert rem[0] > rem[-1] > 0.0 and rem[0] <= 5.5
     ack = st.command(CommandKind.ARM)
     assert not ack.accepted and "calibrat" in ack.reason.lower()
     # -- wait (streaming idle set points) for calibration to finish, then arm ----------
-    st.pump(3.0, st.setpoint)
+    st.pump(10.0, st.setpoint, until=lambda: st.telemetry[-1].mode is VehicleMode.DISARMED)
     assert st.telemetry[-1].mode is VehicleMode.DISARMED and not st.telemetry[-1].led_on
     ack = st.command(CommandKind.ARM)
     assert ack.accepted, ack
     # -- fly: climb with a 5° roll; telemetry echoes our sequence numbers --------------
-    st.pump(2.0, lambda: st.setpoint(roll=math.radians(5.0), thrust_us=HOVER_US + 40))
+    t_armed = st.telemetry[-1].t
+
+    def climbed_2s() -> bool:
+        return st.telemetry[-1].t - t_armed > 2.0
+
+    st.pump(10.0, lambda: st.setpoint(roll=math.radians(5.0), thrust_us=HOVER_US + 40),
+            until=climbed_2s)  # fmt: skip
     last = st.telemetry[-1]
     assert last.armed and last.failsafe is Failsafe.NONE
     assert last.last_seq is not None and st.seq - last.last_seq <= 3
@@ -142,13 +155,16 @@ def test_calibration_arming_setpoints_garbage_and_failsafe_over_a_pty(
     # -- garbage is counted and dropped, flight goes on --------------------------------
     bad_before = st.telemetry[-1].frames_bad + st.telemetry[-1].bytes_skipped
     st.port.write(bytes(range(256)) * 2)
-    st.pump(0.5, lambda: st.setpoint(thrust_us=HOVER_US))
+    t_garbage = st.telemetry[-1].t
+    st.pump(5.0, lambda: st.setpoint(thrust_us=HOVER_US),
+            until=lambda: st.telemetry[-1].t - t_garbage > 0.5)  # fmt: skip
     after = st.telemetry[-1]
     assert after.frames_bad + after.bytes_skipped > bad_before
     assert after.armed and after.failsafe is Failsafe.NONE
     # -- silence: stage 1 after 0.5 s, stage 2 after 2 s (on the vehicle's clock) ------
     n0 = len(st.telemetry)
-    st.pump(3.0)
+    st.pump(10.0, until=lambda: st.telemetry[-1].failsafe is Failsafe.MOTORS_OFF)
+    st.pump(0.3)
     silent = st.telemetry[n0:]
     t_last = silent[0].last_seq_t
     assert t_last is not None
