@@ -12,7 +12,8 @@ never disturbs it:
 
 Timing: `select.select` has microsecond timeouts (epoll's are milliseconds). The log file's
 chunk flush (zstd, ~1 s of data) is triggered only right after a tick, never just before
-one. The pipe to the UI is written by a sender thread from a bounded outbox, so a UI that
+one. Period statistics leave out the first `WARMUP_S` (first-use costs). The pipe to the UI
+is written by a sender thread from a bounded outbox, so a UI that
 stops reading costs snapshots, never the loop's timing. Period error is |Δt_tick − 1/rate|.
 """
 
@@ -52,6 +53,7 @@ from groundstation.runtime_stats import PeriodStats
 
 SPIN_S = 0.0005  # busy-wait this close to a tick instead of sleeping and handling input
 SHUTDOWN_GRACE_S = 0.6  # after Shutdown, wait this long at most for disarm acks
+WARMUP_S = 1.0  # period statistics start after this long
 
 
 @dataclass(frozen=True)
@@ -327,8 +329,10 @@ class Runtime:
                 self._wait_until(self._t0 + k * dt)
                 if self._stop:
                     break
-                self.period.tick(time.monotonic())
-                t = self.now()
+                now = time.monotonic()
+                t = now - self._t0
+                if t >= WARMUP_S:  # first-use costs (imports, schemas, first frames) excluded
+                    self.period.tick(now)
                 self.core.tick(t)
                 self._write_links(t)
                 self.core.service(t)
@@ -366,6 +370,9 @@ class Runtime:
         ru = resource.getrusage(resource.RUSAGE_SELF)
         return {
             "period_error_max_s": self.period.max_s,
+            "period_error_max_at_s": (
+                None if self.period.max_t is None else self.period.max_t - self._t0
+            ),
             "overruns": self.period.overruns,
             "cpu_s": ru.ru_utime + ru.ru_stime,
             "outbox_dropped": self.outbox.dropped,

@@ -34,6 +34,7 @@ class PeriodStats:
         self.hist = np.zeros(int(max_s / bin_s) + 1, dtype=np.int64)
         self.count = 0
         self.max_s = 0.0
+        self.max_t: float | None = None  # when the largest error happened [s]
         self.overruns = 0  # periods longer than twice nominal
         self._last: float | None = None
 
@@ -45,7 +46,8 @@ class PeriodStats:
         err = abs((t - last) - self.period_s)
         self.hist[min(int(err / self.bin_s), len(self.hist) - 1)] += 1
         self.count += 1
-        self.max_s = max(self.max_s, err)
+        if err > self.max_s:
+            self.max_s, self.max_t = err, t
         if t - last > 2.0 * self.period_s:
             self.overruns += 1
         return err
