@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 from rich.text import Text
@@ -17,7 +18,6 @@ from textual import on
 from textual.app import App, ComposeResult
 from textual.binding import Binding, BindingType
 from textual.containers import Horizontal
-from textual.css.query import NoMatches
 from textual.reactive import reactive
 from textual.widgets import Button, Footer, Static
 
@@ -36,7 +36,7 @@ from groundstation.bus import (
 from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected
 from groundstation.tui.widgets.event_log import EventLog
 from groundstation.tui.widgets.help_screen import HelpScreen
-from groundstation.tui.widgets.scenario_screen import ScenarioScreen
+from groundstation.tui.widgets.scenario_panel import ScenarioPanel
 from groundstation.tui.widgets.vehicle_column import VehicleColumn, column_id
 
 NUDGE_M = 0.1  # arrow / page keys move the staged set point by this much [m]
@@ -200,8 +200,10 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         *,
         poll_interval_s: float = 0.05,
         vehicles: tuple[str, ...] = (),
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         super().__init__()
+        self.clock = clock  # wall clock for "how long since the runtime spoke" only
         self.client = client
         self.title = title
         self.poll_interval_s = poll_interval_s
@@ -210,16 +212,23 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         self.shutdown_sent = False
         self.client_error: str | None = None
         self._last_snapshot_wall: float | None = None
-        self._started_wall = time.monotonic()
+        self._status_plain = ""
+        self._started_wall = self.clock()
 
     # ------------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
+        # references, not queries: `App.query` searches the active screen, which may be a modal
+        self.status_bar = Static("", id="status")
+        self.vehicles_box = Horizontal(id="vehicles")
+        self.event_log = EventLog(id="log")
+        self.scenario_panel = ScenarioPanel(id="scenario")
         with Horizontal(id="topbar"):
-            yield Static("", id="status")
+            yield self.status_bar
             yield Button("Update set points  u", id="update", variant="primary", compact=True)
             yield Button("KILL ALL  ctrl+k", id="kill", variant="error", compact=True)
-        yield Horizontal(id="vehicles")
-        yield EventLog(id="log")
+        yield self.vehicles_box
+        yield self.scenario_panel
+        yield self.event_log
         yield Footer()
 
     async def on_mount(self) -> None:
@@ -229,10 +238,10 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         self.set_interval(self.poll_interval_s, self._poll)
 
     async def _ensure_columns(self, names: list[str]) -> None:
-        have = [c.vehicle for c in self.query(VehicleColumn)]
+        have = [c.vehicle for c in self.columns()]
         if have == names:
             return
-        box = self.query_one("#vehicles", Horizontal)
+        box = self.vehicles_box
         await box.remove_children()
         await box.mount_all(VehicleColumn(n) for n in names)
         self.vehicles = list(names)
@@ -241,8 +250,11 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         else:
             self.watch_selected(self.selected)
 
+    def columns(self) -> list[VehicleColumn]:
+        return list(self.vehicles_box.query_children(VehicleColumn))
+
     def column(self, vehicle: str) -> VehicleColumn:
-        return self.query_one(f"#{column_id(vehicle)}", VehicleColumn)
+        return self.vehicles_box.query_one(f"#{column_id(vehicle)}", VehicleColumn)
 
     # ------------------------------------------------------------------ state down
     async def _poll(self) -> None:
@@ -253,9 +265,13 @@ class QuadlinkApp(App[None], inherit_bindings=False):
                 self.client_error = f"runtime unreachable: {e!r}"
                 self.log_event(None, "error", self.client_error)
             items = []
-        for item in items:
+        last = max((i for i, item in enumerate(items) if isinstance(item, Snapshot)), default=-1)
+        for i, item in enumerate(items):
             if isinstance(item, Snapshot):
-                await self._on_snapshot(item)
+                if i == last:
+                    await self._on_snapshot(item)
+                else:  # a backlog: plots take every sample, panels only the newest
+                    self._plot_only(item)
             elif isinstance(item, EventRecord):
                 self.log_event(item.t, item.level, item.message)
                 if "gain schedule" in item.message:
@@ -265,20 +281,25 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         self._show_status()
 
     async def _on_snapshot(self, snap: Snapshot) -> None:
-        self._last_snapshot_wall = time.monotonic()
+        self._last_snapshot_wall = self.clock()
         names = [v.name for v in snap.vehicles]
-        if names != self.vehicles or not self.query(VehicleColumn):
+        if names != self.vehicles or not self.columns():
             await self._ensure_columns(names)
         for view in snap.vehicles:
             self.column(view.name).show(snap.t, view)
         self.snapshot = snap
 
+    def _plot_only(self, snap: Snapshot) -> None:
+        for view in snap.vehicles:
+            if view.name in self.vehicles:
+                self.column(view.name).plots.push(snap.t, view)
+
     def _on_result(self, r: RequestResult) -> None:
         req = r.request
         if isinstance(req, SetTarget) and req.vehicle in self.vehicles:
             self.column(req.vehicle).entry.result(req, r.ok, r.message)
-        if isinstance(req, SetGains) and isinstance(self.screen, ScenarioScreen):
-            self.screen.gains_result(req, r.ok, r.message)
+        if isinstance(req, SetGains) and self.scenario_panel.vehicles:
+            self.scenario_panel.gains_result(req, r.ok, r.message)
         t = None if self.snapshot is None else self.snapshot.t
         if r.ok:
             self.log_event(
@@ -288,7 +309,7 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             self.log_event(t, "warning", f"REFUSED {describe(req)}: {r.message}")
 
     def watch_selected(self, selected: str | None) -> None:
-        for col in self.query(VehicleColumn):
+        for col in self.columns():
             col.set_selected(col.vehicle == selected)
         self._show_status()
 
@@ -297,7 +318,7 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         t = Text()
         t.append(f" {self.title} ", "bold reverse")
         if snap is None:
-            waited = time.monotonic() - self._started_wall
+            waited = self.clock() - self._started_wall
             t.append(f"  waiting for the runtime… {waited:4.1f} s", "yellow")
         else:
             t.append(f"  t {snap.t:7.1f} s", "bold")
@@ -314,19 +335,18 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         t.append("  selected ", "dim")
         t.append(self.selected or "—", "bold")
         if self._last_snapshot_wall is not None:
-            silent = time.monotonic() - self._last_snapshot_wall
+            silent = self.clock() - self._last_snapshot_wall
             if silent > SILENT_AFTER_S:
                 t.append(f"  NO DATA FROM RUNTIME {silent:.1f} s ", "bold white on red")
         if self.client_error:
             t.append(f"  {self.client_error} ", "bold white on red")
-        self.query_one("#status", Static).update(t)
+        if t.plain != self._status_plain:  # fixed-size bar: repaint it, never re-layout
+            self._status_plain = t.plain
+            self.status_bar.update(t, layout=False)
 
     def log_event(self, t: float | None, level: str, message: str) -> None:
-        try:
-            log = self.query_one(EventLog)
-        except NoMatches:  # shutting down: the log is gone
-            return
-        log.add(t, level, message)
+        if self.event_log.is_attached:
+            self.event_log.add(t, level, message)
 
     # ------------------------------------------------------------------ requests up
     def send(self, request: UiRequest) -> None:
@@ -372,7 +392,7 @@ class QuadlinkApp(App[None], inherit_bindings=False):
 
     def action_update_setpoints(self) -> None:
         sent = 0
-        for col in self.query(VehicleColumn):
+        for col in self.columns():
             staged = col.entry.collect()
             if isinstance(staged, str):
                 col.entry.refuse(staged)
@@ -381,7 +401,7 @@ class QuadlinkApp(App[None], inherit_bindings=False):
                 col.entry.sent(staged)
                 self.send(staged)
                 sent += 1
-        if sent == 0 and self.query(VehicleColumn):
+        if sent == 0 and self.columns():
             self.log_event(None, "info", "update set points: nothing new staged")
 
     def action_next_vehicle(self) -> None:
@@ -406,8 +426,12 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         bindings = [b for b in self.BINDINGS if isinstance(b, Binding)]
         self.push_screen(HelpScreen(bindings))
 
-    def action_scenarios(self) -> None:
-        self.push_screen(ScenarioScreen(self.vehicles))
+    async def action_scenarios(self) -> None:
+        if self.scenario_panel.display:
+            self.scenario_panel.close()
+        else:
+            await self.scenario_panel.open(self.vehicles)
+        self.set_class(self.scenario_panel.display, "-scenarios")
 
     async def action_quit(self) -> None:
         self.send_shutdown()

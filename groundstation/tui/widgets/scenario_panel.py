@@ -1,5 +1,9 @@
 """Scenarios and gains: start static-coupling or intercept, see the schedule, edit PD gains live.
 
+A panel in the main screen (toggled with `s`), not a modal: the vehicles stay visible and live
+while the operator edits gains, and a translucent modal would cost a blended full-screen repaint
+for every background update (~50 ms a frame measured here).
+
 Gains come down in every `Snapshot.gains` ({vehicle: {"kp": (x, y, z), "kd": (x, y, z)}}) and are
 shown live; the fields below them stage new gains that "Apply" sends as `SetGains`. Gain-schedule
 switches arrive as events ("gain schedule …: a -> b (why)") and are listed as they happen.
@@ -17,8 +21,7 @@ from textual import on
 from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
 from textual.containers import Horizontal, Vertical
-from textual.screen import ModalScreen
-from textual.widgets import Button, Footer, Input, Label, Static
+from textual.widgets import Button, Input, Label, Static
 
 from groundstation.bus import SetGains, Snapshot, StartScenario
 from groundstation.tui.messages import Request
@@ -58,46 +61,68 @@ def parse_gains(texts: Sequence[str]) -> tuple[float, float, float]:
     return (out[0], out[1], out[2])
 
 
-class ScenarioScreen(ModalScreen[None]):
-    AUTO_FOCUS = "Button"
+class ScenarioPanel(Vertical):
+    """Hidden until `open()`; `close()` (or Escape inside it) hides it again."""
+
     BINDINGS: ClassVar[list[BindingType]] = [
-        Binding("escape,s", "dismiss", "Close", id="scenario-close")
+        Binding("escape", "close", "Close scenarios", id="scenario-close")
     ]
 
-    def __init__(self, vehicles: Sequence[str]) -> None:
-        super().__init__(id="scenarios")
-        self.vehicles = list(vehicles)
+    def __init__(self, *, id: str | None = None) -> None:
+        super().__init__(id=id)
+        self.vehicles: list[str] = []
         self._filled: set[str] = set()
+        self.display = False
+
+    async def open(self, vehicles: Sequence[str]) -> None:
+        if list(vehicles) != self.vehicles or not self.children:
+            self.vehicles = list(vehicles)
+            self._filled.clear()
+            await self.recompose()
+        self.display = True
+        self._show(getattr(self.app, "snapshot", None))
+
+    def action_close(self) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self.has_focus_within:
+            self.screen.set_focus(None)
+        self.display = False
 
     def compose(self) -> ComposeResult:
-        with Vertical(id="scenario-box"):
-            yield Static("", id="scenario-current")
-            with Horizontal(id="scenario-buttons"):
-                for name, _ in SCENARIOS:
-                    yield Button(f"Start {name}", id=f"start-{name}", compact=True)
-            yield Static(
-                Text("\n".join(f"{n}: {d}" for n, d in SCENARIOS), "dim"), id="scenario-help"
-            )
-            yield Label("Gain schedule", classes="section")
-            yield Static("", id="schedule")
-            yield Label("Gains now", classes="section")
-            yield Static("", id="gains-now")
-            yield Label("Edit gains (Apply sends SetGains)", classes="section")
-            for v in self.vehicles:
-                with Horizontal(classes="gain-row", id=f"gains-{column_id(v)}"):
-                    yield Label(f"{v:<8}", classes="gain-vehicle")
-                    for term in TERMS:
-                        yield Label(f" {term}", classes="gain-label")
-                        for ax in "xyz":
-                            yield Input(id=f"{term}-{ax}", classes="gain-input", compact=True)
-                    yield Button("Apply", id=f"apply-{column_id(v)}", compact=True)
-                yield Static("", classes="gain-status", id=f"status-{column_id(v)}")
-        yield Footer()
+        with Horizontal(id="scenario-cols"):
+            with Vertical(id="scenario-left"):
+                yield Label("SCENARIOS  (s or Esc closes)", classes="section")
+                yield Static("", id="scenario-current")
+                with Horizontal(id="scenario-buttons"):
+                    for name, _ in SCENARIOS:
+                        yield Button(f"Start {name}", id=f"start-{name}", compact=True)
+                yield Static(
+                    Text("\n".join(f"{n}: {d}" for n, d in SCENARIOS), "dim"), id="scenario-help"
+                )
+                yield Label("Gain schedule", classes="section")
+                yield Static("", id="schedule")
+            with Vertical(id="scenario-right"):
+                yield Label("GAINS NOW", classes="section")
+                yield Static("", id="gains-now")
+                yield Label("Edit gains (Apply sends SetGains)", classes="section")
+                for v in self.vehicles:
+                    with Horizontal(classes="gain-row", id=f"gains-{column_id(v)}"):
+                        yield Label(f"{v:<6}", classes="gain-vehicle")
+                        for term in TERMS:
+                            yield Label(f" {term}", classes="gain-label")
+                            for ax in "xyz":
+                                yield Input(id=f"{term}-{ax}", classes="gain-input", compact=True)
+                        yield Button("Apply", id=f"apply-{column_id(v)}", compact=True)
+                    yield Static("", classes="gain-status", id=f"status-{column_id(v)}")
 
     def on_mount(self) -> None:
-        self.watch(self.app, "snapshot", self._show, init=True)
+        self.watch(self.app, "snapshot", self._show, init=False)
 
     def _show(self, snap: Snapshot | None) -> None:
+        if not self.display or not self.vehicles:
+            return
         schedule_lines = getattr(self.app, "schedule_lines", [])
         current = "none" if snap is None or snap.scenario is None else snap.scenario
         self.query_one("#scenario-current", Static).update(

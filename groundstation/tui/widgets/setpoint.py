@@ -62,7 +62,6 @@ class SetpointEntry(Vertical):
                     compact=True,
                     select_on_focus=True,
                 )
-            yield Label("", classes="sp-staged")
         yield Static("", classes="sp-status")
 
     # ------------------------------------------------------------------ state down
@@ -100,8 +99,10 @@ class SetpointEntry(Vertical):
         try:
             parse_field(name, event.value)
             event.input.remove_class("-bad")
-        except ValueError:
+            self.status("staged: u (Update set points) or Enter applies", "bold yellow")
+        except ValueError as e:
             event.input.add_class("-bad")
+            self.status(f"✗ {e}", "bold red")
         self._show_staged()
 
     @on(Input.Submitted, ".sp-input")
@@ -124,6 +125,7 @@ class SetpointEntry(Vertical):
             new = max(new, 0.0)
         self.dirty = True
         self._write(name, new)
+        self.status("staged: u (Update set points) or Enter applies", "bold yellow")
         self._show_staged()
 
     def collect(self) -> SetTarget | str | None:
@@ -168,7 +170,7 @@ class SetpointEntry(Vertical):
         self.status(f"✗ not sent: {message}", "bold red")
 
     def status(self, message: str, style: str = "") -> None:
-        self.query_one(".sp-status", Static).update(Text(message, style))
+        self.query_one(".sp-status", Static).update(Text(message, style), layout=False)
 
     @property
     def status_text(self) -> str:
@@ -176,7 +178,4 @@ class SetpointEntry(Vertical):
         return content.plain if isinstance(content, Text) else str(content)
 
     def _show_staged(self) -> None:
-        staged = self.dirty
-        self.set_class(staged, "-staged")
-        label = self.query_one(".sp-staged", Label)
-        label.update(Text(" staged: u applies", "bold yellow") if staged else "")
+        self.set_class(self.dirty, "-staged")

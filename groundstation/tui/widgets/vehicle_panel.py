@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from rich.text import Text
+from rich.text import Span, Text
 from textual.app import ComposeResult
 from textual.containers import Vertical
 from textual.reactive import reactive
@@ -168,10 +168,16 @@ def _att(a: tuple[float, float, float] | None) -> str:
 class Section(Static):
     """A Static that only re-renders when its text actually changed."""
 
+    _plain: str | None = None
+    _spans: list[Span] | None = None
+
     def show(self, text: Text) -> None:
-        if text.plain != getattr(self, "_plain", None) or text.spans != getattr(self, "_spans", []):
-            self._plain, self._spans = text.plain, list(text.spans)
-            self.update(text)
+        if text.plain == self._plain and text.spans == self._spans:
+            return
+        # a re-layout of the whole screen only when the section's height changes
+        layout = self._plain is None or text.plain.count("\n") != self._plain.count("\n")
+        self._plain, self._spans = text.plain, list(text.spans)
+        self.update(text, layout=layout)
 
 
 class VehiclePanel(Vertical):
