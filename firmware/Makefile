@@ -1,0 +1,130 @@
+# quadlink firmware for the APM 2.6 (ATmega2560 @ 16 MHz).
+#
+#   make            firmware ELF + HEX, size report against the budget, cycle budget under simavr
+#   make firmware   ELF + HEX + size check only
+#   make host       the core as a host shared library (for tests/test_firmware_*.py)
+#   make bench      the simavr cycle-count harness (ELF)
+#   make cycles     run the harness under simavr; fails above CYCLE_BUDGET_PCT of 80,000 cycles
+#   make clean
+#
+# Toolchain: Debian's gcc-avr, avr-libc, arduino-core-avr (the Arduino core is compiled from
+# /usr/share/arduino/hardware/arduino/avr), simavr for the cycle count. No arduino-mk.
+
+MCU        ?= atmega2560
+F_CPU      ?= 16000000UL
+ARDUINO    ?= /usr/share/arduino/hardware/arduino/avr
+VARIANT    ?= mega
+FLASH_BUDGET ?= 32768   # bytes (.text + .data); the ATmega2560 has 256 KB, the issue caps it at 64 KB
+RAM_BUDGET   ?= 3072    # bytes (.data + .bss); 8 KB SRAM, the rest is stack; issue cap 4 KB
+CYCLE_BUDGET_PCT ?= 50  # % of one 200 Hz period (80,000 cycles at 16 MHz)
+PYTHON     ?= python3
+
+BUILD  := build
+AVRDIR := $(BUILD)/avr
+HOSTDIR := $(BUILD)/host
+
+CC      := avr-gcc
+CXX     := avr-g++
+OBJCOPY := avr-objcopy
+SIZE    := avr-size
+HOSTCXX ?= g++
+
+CORE_SRC  := $(filter-out core/host_api.cpp,$(wildcard core/*.cpp))
+CORE_HDR  := $(wildcard core/*.h)
+BOARD_SRC := $(wildcard board/*.cpp)
+ARD_CORE  := $(ARDUINO)/cores/arduino
+ARD_C     := $(wildcard $(ARD_CORE)/*.c)
+ARD_CXX   := $(wildcard $(ARD_CORE)/*.cpp)
+ARD_S     := $(wildcard $(ARD_CORE)/*.S)
+
+COMMON   := -mmcu=$(MCU) -DF_CPU=$(F_CPU) -Os -g -Wall -Wextra -ffunction-sections -fdata-sections
+ARDDEFS  := -DARDUINO=10807 -DARDUINO_AVR_MEGA2560 -DARDUINO_ARCH_AVR \
+            -DSERIAL_RX_BUFFER_SIZE=128 -DSERIAL_TX_BUFFER_SIZE=128
+INC      := -I. -Icore -I$(ARD_CORE) -I$(ARDUINO)/variants/$(VARIANT)
+CFLAGS   := $(COMMON) -std=gnu11
+CXXFLAGS := $(COMMON) -std=gnu++11 -fno-exceptions -fno-threadsafe-statics -fno-rtti \
+            -DDECIMAL_DIG=__DECIMAL_DIG__
+LDFLAGS  := -mmcu=$(MCU) -Os -Wl,--gc-sections
+# the Arduino core is not ours: its warnings are not fixed here
+ARD_FLAGS := -w -fpermissive
+
+CORE_OBJ  := $(patsubst core/%.cpp,$(AVRDIR)/core/%.o,$(CORE_SRC))
+BOARD_OBJ := $(patsubst board/%.cpp,$(AVRDIR)/board/%.o,$(BOARD_SRC))
+ARD_OBJ   := $(patsubst $(ARD_CORE)/%,$(AVRDIR)/arduino/%.o,$(ARD_C) $(ARD_CXX) $(ARD_S))
+SKETCH_OBJ := $(AVRDIR)/quadlink_apm.o
+ELF := $(AVRDIR)/quadlink_apm.elf
+HEX := $(AVRDIR)/quadlink_apm.hex
+BENCH_ELF := $(AVRDIR)/bench.elf
+HOSTLIB := $(HOSTDIR)/libquadlink_core.so
+
+.PHONY: all firmware host bench cycles size clean
+.DELETE_ON_ERROR:
+
+all: firmware cycles
+
+firmware: $(HEX) size
+
+host: $(HOSTLIB)
+
+bench: $(BENCH_ELF)
+
+# ---------------------------------------------------------------- AVR
+$(AVRDIR)/core/%.o: core/%.cpp $(CORE_HDR) | $(AVRDIR)/core
+	$(CXX) $(CXXFLAGS) -Werror -Icore -c $< -o $@
+
+$(AVRDIR)/board/%.o: board/%.cpp $(wildcard board/*.h) $(CORE_HDR) | $(AVRDIR)/board
+	$(CXX) $(CXXFLAGS) $(ARDDEFS) $(INC) -Werror -c $< -o $@
+
+$(SKETCH_OBJ): quadlink_apm.ino $(wildcard board/*.h) $(CORE_HDR) | $(AVRDIR)
+	$(CXX) $(CXXFLAGS) $(ARDDEFS) $(INC) -Werror -x c++ -c $< -o $@
+
+$(AVRDIR)/arduino/%.c.o: $(ARD_CORE)/%.c | $(AVRDIR)/arduino
+	$(CC) $(CFLAGS) $(ARDDEFS) $(INC) $(ARD_FLAGS:-fpermissive=) -c $< -o $@
+
+$(AVRDIR)/arduino/%.cpp.o: $(ARD_CORE)/%.cpp | $(AVRDIR)/arduino
+	$(CXX) $(CXXFLAGS) $(ARDDEFS) $(INC) $(ARD_FLAGS) -c $< -o $@
+
+$(AVRDIR)/arduino/%.S.o: $(ARD_CORE)/%.S | $(AVRDIR)/arduino
+	$(CC) -mmcu=$(MCU) -DF_CPU=$(F_CPU) $(ARDDEFS) $(INC) -x assembler-with-cpp -c $< -o $@
+
+$(AVRDIR)/libarduino.a: $(ARD_OBJ)
+	avr-gcc-ar rcs $@ $^ 2>/dev/null || avr-ar rcs $@ $^
+
+$(ELF): $(SKETCH_OBJ) $(CORE_OBJ) $(BOARD_OBJ) $(AVRDIR)/libarduino.a
+	$(CXX) $(LDFLAGS) -o $@ $(SKETCH_OBJ) $(CORE_OBJ) $(BOARD_OBJ) $(AVRDIR)/libarduino.a -lm
+
+$(HEX): $(ELF)
+	$(OBJCOPY) -O ihex -R .eeprom $< $@
+
+# Size report and budget: flash = .text + .data, RAM = .data + .bss (+ .noinit).
+size: $(ELF)
+	@$(SIZE) $(ELF)
+	@$(SIZE) -A $(ELF) | awk -v fb=$(FLASH_BUDGET) -v rb=$(RAM_BUDGET) ' \
+	  $$1==".text"{t=$$2} $$1==".data"{d=$$2} $$1==".bss"{b=$$2} $$1==".noinit"{n=$$2} \
+	  END{fl=t+d; ram=d+b+n; \
+	      printf "flash: %d bytes of budget %d (%.1f %%; ATmega2560 262144)\n", fl, fb, 100*fl/fb; \
+	      printf "RAM:   %d bytes of budget %d (%.1f %%; ATmega2560 8192, rest is stack)\n", ram, rb, 100*ram/rb; \
+	      if (fl>fb || ram>rb) { print "FAIL: firmware over its size budget"; exit 1 } }'
+
+# ---------------------------------------------------------------- simavr cycle budget
+$(AVRDIR)/bench/%.o: bench/%.cpp $(CORE_HDR) board/esc.h board/apm26_pins.h | $(AVRDIR)/bench
+	$(CXX) $(CXXFLAGS) -Werror -Icore -c $< -o $@
+
+$(BENCH_ELF): $(AVRDIR)/bench/cycles_main.o $(CORE_OBJ)
+	$(CXX) $(LDFLAGS) -o $@ $^ -lm
+
+cycles: $(BENCH_ELF)
+	$(PYTHON) ../benchmarks/firmware_cycles.py --elf $(BENCH_ELF) --budget-pct $(CYCLE_BUDGET_PCT)
+
+# ---------------------------------------------------------------- host library
+HOSTFLAGS := -std=c++11 -O2 -fPIC -shared -ffp-contract=off -fvisibility=hidden -Wall -Wextra -Werror
+
+$(HOSTLIB): $(wildcard core/*.cpp) $(CORE_HDR) | $(HOSTDIR)
+	$(HOSTCXX) $(HOSTFLAGS) -Icore $(wildcard core/*.cpp) -o $@
+
+# ---------------------------------------------------------------- dirs
+$(AVRDIR) $(AVRDIR)/core $(AVRDIR)/board $(AVRDIR)/arduino $(AVRDIR)/bench $(HOSTDIR):
+	mkdir -p $@
+
+clean:
+	rm -rf $(BUILD)

@@ -1,0 +1,78 @@
+/* quadlink firmware for the APM 2.6 (ATmega2560, 16 MHz): one 200 Hz loop.
+ *
+ * Per iteration, on the MPU-6000's data-ready (every 5 ms):
+ *   read the IMU -> estimate attitude (complementary filter, core/estimator)
+ *   -> bytes from the XBee into the protocol decoder -> autopilot (setpoints, commands) -> acks
+ *   -> capture telemetry (10 Hz) / heartbeat (1 Hz) if due -> autopilot step (P->PI, mixer)
+ *   -> ESCs; then, off the sensor-to-actuator path, encode and send what was captured; LEDs.
+ * The order of receive / outgoing / step is the twin's (firmware_emu/serve.py). Everything that
+ * decides something is in core/ (portable, tested on the host against firmware_emu); this file
+ * and board/ only move bytes and registers.
+ */
+#include <Arduino.h>
+
+#include "board/board.h"
+#include "board/esc.h"
+#include "board/mpu6000.h"
+#include "core/comms.h"
+#include "core/estimator.h"
+#include "core/ql_params_gen.h"
+
+#ifndef QL_PROTOCOL
+#define QL_PROTOCOL QL_PROTO_V2
+#endif
+#define EST_TAU_S 1.0f
+
+static const QlParams kParams = QL_PARAMS_HORC250;
+static QlFirmware fw;
+static QlEstimator est;
+static bool imu_ok;
+static uint32_t t_prev;
+static uint8_t rx[64];
+static uint8_t tx[QL_OUTGOING_MAX > 4 * QL_ACK_FRAME_LEN ? QL_OUTGOING_MAX : 4 * QL_ACK_FRAME_LEN];
+
+void setup() {
+    board_init();
+    esc_init(kParams.pulse_off_us);
+    imu_ok = mpu_init();
+    ql_est_init(&est, EST_TAU_S);
+    t_prev = micros();
+    ql_fw_init(&fw, &kParams, QL_PROTOCOL, t_prev, 10.0f, 1.0f);
+}
+
+void loop() {
+    uint32_t t;
+    if (!sched_poll(&t)) return;
+    float dt = (float)(t - t_prev) * 1e-6f;
+    t_prev = t;
+
+    QlImuSample s;
+    if (imu_ok) {
+        int16_t raw[7];
+        mpu_read(raw);
+        est.integrate_yaw = !fw.ap.has_yaw_t; /* the autopilot ignores it after the first setpoint */
+        ql_est_update(&est, raw, dt, &s);
+    }
+
+    size_t n = uart_read(rx, sizeof rx);
+    uart_write(tx, ql_fw_receive(&fw, t, rx, n, tx, sizeof tx));
+    bool send = ql_fw_outgoing_capture(&fw, t); /* the twin's point: before the step */
+
+    if (!imu_ok) { /* no sensor: never fly; blink the red LED */
+        float off[QL_MAX_ROTORS];
+        for (uint8_t k = 0; k < QL_MAX_ROTORS; k++) off[k] = kParams.pulse_off_us;
+        esc_write(off, kParams.n_rotors);
+        leds_set((t >> 18) & 1, false, false);
+    } else {
+        const float* pulses = ql_fw_step(&fw, t, &s);
+        esc_write(pulses, kParams.n_rotors);
+    }
+    /* after the ESC write: quantise and frame what was captured (10 Hz, ~15k cycles) */
+    if (send) uart_write(tx, ql_fw_outgoing_encode(&fw, tx));
+    if (!imu_ok) return;
+
+    QlStatus st;
+    ql_ap_status(&fw.ap, t, &st);
+    bool link = st.has_seq && (int32_t)(t - st.last_seq_t_us) < 500000L;
+    leds_set(st.led_on, st.armed, link);
+}
