@@ -10,12 +10,21 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol
 
 from groundstation.bus import EventRecord, RequestResult, RuntimeClient, Snapshot, VehicleAction
-from groundstation.emulate import Emulator
 from groundstation.flightscript import EmulatorAction, FlightScript, ScriptRunner, condition
 
 POLL_S = 0.02
+
+
+class FaultInjector(Protocol):
+    """What `emulator kill` / `emulator restart` steps act on: a `groundstation.emulate.Emulator`
+    (or, in tests, anything else that can cut and restore a link)."""
+
+    def kill(self) -> None: ...
+
+    def restart(self) -> None: ...
 
 
 @dataclass
@@ -35,7 +44,7 @@ def _fmt_t(t: float) -> str:
 def run_script(
     script: FlightScript,
     client: RuntimeClient,
-    emulator: Emulator | None = None,
+    emulator: FaultInjector | None = None,
     on_fail: str = "land",
     out: Callable[[str], None] = print,
     max_s: float = 3600.0,
@@ -65,7 +74,7 @@ def run_script(
         t = time.monotonic() - t0
         for act in runner.update(t, res.snapshot, answers):
             if isinstance(act, EmulatorAction):
-                ok, msg = _emulator(emulator, act.what, out, t)
+                ok, msg = _emulator(emulator, act.what)
                 runner.emulator_done(time.monotonic() - t0, ok, msg)
             else:
                 client.send(act)
@@ -83,9 +92,7 @@ def run_script(
     return res
 
 
-def _emulator(
-    emu: Emulator | None, what: str, out: Callable[[str], None], t: float
-) -> tuple[bool, str]:
+def _emulator(emu: FaultInjector | None, what: str) -> tuple[bool, str]:
     if emu is None:
         return False, "no emulator: 'emulator' steps need --emulate"
     try:
@@ -94,7 +101,8 @@ def _emulator(
             return True, "emulator killed (SIGKILL)"
         t_a = time.monotonic()
         emu.restart()
-        return True, f"emulator restarted in {time.monotonic() - t_a:.2f} s ({emu.ptys})"
+        ptys = getattr(emu, "ptys", "")
+        return True, f"emulator restarted in {time.monotonic() - t_a:.2f} s {ptys}".rstrip()
     except Exception as e:
         return False, f"emulator {what} failed: {e}"
 

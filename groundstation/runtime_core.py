@@ -145,6 +145,7 @@ class _Vehicle:
         self.last_error = ""
         self.telemetry: Telemetry | None = None
         self.telemetry_t: float | None = None
+        self.armed = False  # from telemetry, or from an accepted ARM/DISARM/KILL since
         self.heartbeat_t: float | None = None
         self.latency = LatencyTracker(
             downlink_floor_s(TELEMETRY_FRAME_BYTES, s.baud, s.radio), seq_mask=0xFF
@@ -287,7 +288,7 @@ class StationCore:
         if v.protocol == "v2":
             if v.telemetry is None:
                 raise ValidationError(msg + "no telemetry from the vehicle yet")
-            if not v.telemetry.armed:
+            if not v.armed:
                 raise ValidationError(msg + "not armed; arm it first (a set point flies it)")
         age = v.mocap_age(t)
         if age is None or age > self.settings.mocap_timeout_s:
@@ -408,7 +409,7 @@ class StationCore:
         self.shutting_down = True
         for v in self.v.values():
             self.station(v.name).idle()
-            if v.protocol == "v2" and v.connected() and v.telemetry and v.telemetry.armed:
+            if v.protocol == "v2" and v.connected() and v.armed:
                 self._command(t, v, CommandKind.DISARM, None, "disarm")
         self.event(t, "info", "shutdown: stations idle, armed vehicles disarmed")
 
@@ -434,6 +435,7 @@ class StationCore:
             again = " again" if prev == LOST else ""
             self.event(t, "info", f"{name}: link up{again} ({detail})", name)
             v.telemetry = None  # the vehicle's state is unknown until it reports
+            v.armed = False
             v.latency.reset()
 
     def on_dropped(self, name: str, dropped: int) -> None:
@@ -483,6 +485,7 @@ class StationCore:
             v.latency.reset()
             prev = None
         v.telemetry, v.telemetry_t = m, t
+        v.armed = m.armed  # the downlink is in order: this frame left after any earlier ack
         v.latency.telemetry(t, m.t, m.last_seq, m.last_seq_t)
         self.log.append(
             LogRecord(
@@ -546,6 +549,10 @@ class StationCore:
         del v.pending[ack.seq & 0xFF]
         kind = ack.kind.name.lower()
         if ack.accepted:
+            if ack.kind is CommandKind.ARM:
+                v.armed = True  # before the next telemetry says so
+            elif ack.kind in (CommandKind.DISARM, CommandKind.KILL):
+                v.armed = False
             extra = f" ({ack.reason})" if ack.reason else ""
             self._resolve(t, v, p, True, f"{v.name}: {kind} accepted{extra}")
             return
@@ -597,11 +604,10 @@ class StationCore:
                     self._command(t, v, c.kind, None, c.kind.name.lower())
                 except ValidationError as e:
                     self.event(t, "warning", str(e), n)
-            if v.prev_mode is Mode.LAND and tk.mode is Mode.IDLE and s.disarm_on_landed:
-                tl = v.telemetry
-                if v.protocol == "v2" and v.connected() and tl is not None and tl.armed:
-                    self._command(t, v, CommandKind.DISARM, None, "disarm")
-                    self.event(t, "info", f"{n}: landed, disarming", n)
+            landed = v.prev_mode is Mode.LAND and tk.mode is Mode.IDLE
+            if landed and s.disarm_on_landed and v.protocol == "v2" and v.connected() and v.armed:
+                self._command(t, v, CommandKind.DISARM, None, "disarm")
+                self.event(t, "info", f"{n}: landed, disarming", n)
             v.prev_mode = tk.mode
             age = v.mocap_age(t)
             stale = tk.mode is not Mode.IDLE and (age is None or age > s.mocap_timeout_s)
@@ -747,7 +753,7 @@ class StationCore:
             vehicle_mode=None if tl is None else tl.mode.name,
             led_on=None if tl is None else tl.led_on,
             calibration_remaining_s=None if tl is None else tl.calibration_remaining_s,
-            armed=None if tl is None else tl.armed,
+            armed=None if tl is None else v.armed,
             failsafe=None if tl is None else tl.failsafe.name,
             attitude_reported=None if tl is None else tl.attitude,
             pulses_us=None if tl is None else tuple(tl.pulses_us),
