@@ -106,7 +106,8 @@ async def test_panels_show_link_vehicle_and_flight_in_ui_units() -> None:
         assert "8%  rx  320 tx  440 of 5760" in text  # 440 / 5760 of the budget
         assert "80%" in text  # quad2: 4608 / 5760
         # vehicle: mode, LED and countdown, failsafe loud, station mode
-        assert "ARMED" in text and "station mode goto" in text
+        assert "ARMED" in text and "station goto" in text
+        assert "data age telemetry 0.1 s  mocap 0.0 s" in text
         assert "LED ● on" in text and "calibrating,  3.2 s left" in text
         assert "FAILSAFE LEVEL_DESCEND" in text and "LINK LOST" in text
         # flight: position vs set point, attitude in degrees, pulses
@@ -400,3 +401,17 @@ async def test_plots_are_bounded_and_redraw_at_most_10_hz() -> None:
         elapsed = time.monotonic() - t0
         redraws = charts[2].redraws - before
         assert 3 <= redraws <= 10 * elapsed + 2, (redraws, elapsed)
+
+
+async def test_in_idle_the_fields_follow_the_vehicle_so_z_alone_climbs_in_place() -> None:
+    parked = view("quad2", station_mode="idle", position=(0.02, 1.5, -0.01), yaw=0.1)
+    client = ScriptedClient([snapshot(1.0, view("quad1"), parked)])
+    app = QuadlinkApp(client)
+    async with app.run_test(size=SIZE) as pilot:
+        await settle(pilot)
+        e = entry(app, "quad2")
+        assert [e.field(f).value for f in ("x", "y", "z", "yaw")] == ["0.02", "1.50", "0.00", "5.7"]
+        await pilot.press("2", *["plus"] * 10, "u")
+        await settle(pilot)
+        (t,) = targets(client)
+        assert t.vehicle == "quad2" and t.position == pytest.approx((0.02, 1.5, 1.0))

@@ -324,16 +324,10 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             t.append(f"  t {snap.t:7.1f} s", "bold")
             t.append(f"  HL {snap.hl_rate_hz:5.1f} Hz", "")
             if snap.hl_period_error_p99_s is not None:
-                p50 = snap.hl_period_error_p50_s or 0.0
                 p99 = snap.hl_period_error_p99_s
-                t.append(
-                    f" jitter p50 {p50 * 1e3:.1f} p99 {p99 * 1e3:.1f} ms",
-                    "bold red" if p99 > 2e-3 else "dim",
-                )
+                t.append(f" p99 err {p99 * 1e3:.1f} ms", "bold red" if p99 > 2e-3 else "dim")
             t.append("  scenario ", "dim")
             t.append(snap.scenario or "none", "bold cyan" if snap.scenario else "dim")
-        t.append("  selected ", "dim")
-        t.append(self.selected or "—", "bold")
         if self._last_snapshot_wall is not None:
             silent = self.clock() - self._last_snapshot_wall
             if silent > SILENT_AFTER_S:

@@ -66,7 +66,8 @@ class SetpointEntry(Vertical):
 
     # ------------------------------------------------------------------ state down
     def set_applied(self, pos: tuple[float, float, float], yaw_rad: float) -> None:
-        """The runtime's applied set point; fields follow it while nothing is staged."""
+        """The reference the fields follow while nothing is staged: the runtime's applied set
+        point (or, in idle, the vehicle's pose; see `VehicleColumn.show`)."""
         applied = (pos[0], pos[1], pos[2], math.degrees(yaw_rad))
         if applied == self.applied:
             return

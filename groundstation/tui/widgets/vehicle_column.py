@@ -44,7 +44,13 @@ class VehicleColumn(Vertical):
 
     def show(self, t: float, view: VehicleView) -> None:
         self.panel.view = view
-        self.entry.set_applied(view.position_sp, view.yaw_sp)
+        if view.station_mode == "idle" and view.position is not None:
+            # nothing commanded: stage from where the vehicle is, so "z 1, u" is a climb in
+            # place (in idle the runtime's set point is a default, often far from the vehicle)
+            x, y, z = view.position
+            self.entry.set_applied((x, y, max(z, 0.0)), view.yaw or 0.0)
+        else:
+            self.entry.set_applied(view.position_sp, view.yaw_sp)
         self.plots.push(t, view)
 
     def set_selected(self, selected: bool) -> None:

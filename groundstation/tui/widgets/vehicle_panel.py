@@ -26,6 +26,11 @@ LINK_STATE_STYLE = {
 }
 
 
+def short_url(url: str, width: int = 24) -> str:
+    """The end of a long port path (the vehicle's name is at the end): "…/links/quad1"."""
+    return url if len(url) <= width else "…" + url[-(width - 1) :]
+
+
 def link_text(
     link: LinkView,
     telemetry_age_s: float | None = None,
@@ -33,12 +38,10 @@ def link_text(
     bar_width: int = 12,
 ) -> Text:
     label, style = LINK_STATE_STYLE.get(link.state, (link.state, "bold yellow"))
-    t = Text.assemble(("LINK ", "bold"), (link.url, "bold"), "  ", (label, style))
+    t = Text.assemble(("LINK ", "bold"), (short_url(link.url), "bold"), "  ", (label, style))
     t.append(f"  {link.protocol}", "dim")
     if link.reconnects:
         t.append(f"  reconnects {link.reconnects}", "yellow")
-    t.append_text(kv("  age telem ", _age(telemetry_age_s), _age_style(telemetry_age_s)))
-    t.append_text(kv(" mocap ", _age(mocap_age_s), _age_style(mocap_age_s)))
     t.append("\n")
     t.append_text(
         kv("  frames/s ", f"rx {link.rx_frames_per_s:5.1f}  tx {link.tx_frames_per_s:5.1f}")
@@ -47,12 +50,8 @@ def link_text(
     bad_style = "bold red" if link.bad_frames or link.vehicle_bad_frames else ""
     t.append_text(kv("   bad ", f"stn {link.bad_frames} veh {veh}", bad_style))
     t.append("\n")
-    t.append_text(
-        kv(
-            "  latency  ",
-            f"sp→act p50 {ms(link.latency_p50_s, 5)} p99 {ms(link.latency_p99_s, 5)} ms",
-        )
-    )
+    p50, p99 = ms(link.latency_p50_s, 5), ms(link.latency_p99_s, 5)
+    t.append_text(kv("  latency  ", f"sp→act p50 {p50} p99 {p99} ms"))
     t.append("\n")
     budget = link.budget_bytes_per_s
     worst = max(link.rx_bytes_per_s, link.tx_bytes_per_s)
@@ -64,6 +63,11 @@ def link_text(
     t.append(
         f"  rx {link.rx_bytes_per_s:4.0f} tx {link.tx_bytes_per_s:4.0f} of {budget:.0f}", "dim"
     )
+    t.append("\n")
+    t.append_text(kv("  data age ", "telemetry "))
+    t.append(_age(telemetry_age_s), _age_style(telemetry_age_s))
+    t.append("  mocap ")
+    t.append(_age(mocap_age_s), _age_style(mocap_age_s))
     return t
 
 
@@ -83,15 +87,15 @@ def vehicle_text(v: VehicleView) -> Text:
         t.append("● on" if v.led_on else "○ off", "bold yellow" if v.led_on else "dim")
     if v.calibration_remaining_s is not None and v.calibration_remaining_s > 0:
         t.append(f"  calibrating, {v.calibration_remaining_s:4.1f} s left", "bold yellow")
-    t.append("\n  failsafe ", "dim")
+    t.append("\n  ")
     fs = (v.failsafe or "").upper()
     if v.failsafe is None:
-        t.append(DASH, "dim")
+        t.append_text(kv("failsafe ", DASH))
     elif fs == "NONE":
-        t.append("none", "green")
+        t.append_text(kv("failsafe ", "none", "green"))
     else:
         t.append(f" FAILSAFE {fs} ", "bold white on red")
-    t.append_text(kv("  station mode ", v.station_mode, "bold"))
+    t.append_text(kv("  station ", v.station_mode, "bold"))
     return t
 
 
