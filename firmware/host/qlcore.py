@@ -190,7 +190,7 @@ class Core:
                 [C.c_void_p, C.c_uint32, C.c_char_p, C.c_size_t, _U8P, C.c_size_t],
             ),
             "ql_host_fw_outgoing": (C.c_size_t, [C.c_void_p, C.c_uint32, _U8P]),
-            "ql_host_fw_step": (None, [C.c_void_p, C.c_uint32, _FP, _FP]),
+            "ql_host_fw_step": (None, [C.c_void_p, C.c_uint32, _FP, C.c_int, _FP]),
             "ql_host_fw_status": (None, [C.c_void_p, C.c_uint32, C.POINTER(Status)]),
             "ql_host_fw_counters": (None, [C.c_void_p, C.POINTER(Counters)]),
             "ql_host_fw_heartbeats": (C.c_uint32, [C.c_void_p]),
@@ -198,8 +198,8 @@ class Core:
             "ql_host_ap_setpoint": (None, [C.c_void_p, C.c_uint32, _FP, C.c_int]),
             "ql_host_ap_command": (None, [C.c_void_p, C.c_uint32, C.c_int, _U8P]),
             "ql_host_est_init": (None, [C.c_void_p, C.c_float]),
-            "ql_host_est_update": (None, [C.c_void_p, _FP, _FP, C.c_float, _FP]),
-            "ql_host_mpu_to_frd": (None, [C.POINTER(C.c_int16), _FP, _FP]),
+            "ql_host_est_update": (None, [C.c_void_p, C.POINTER(C.c_int16), C.c_float, _FP]),
+            "ql_host_est_set_integrate_yaw": (None, [C.c_void_p, C.c_int]),
         }
         for name, (res, args) in sig.items():
             fn = getattr(lib, name)
@@ -424,8 +424,13 @@ class Firmware:
         n = self.c.lib.ql_host_fw_outgoing(self.buf, t_us, self._reply)
         return bytes(self._reply[:n])
 
-    def step(self, t_us: int, imu6: Sequence[float]) -> tuple[float, ...]:
-        self.c.lib.ql_host_fw_step(self.buf, t_us, f32(imu6), self._pulses)
+    def step(
+        self, t_us: int, imu6: Sequence[float], trig: Sequence[float] | None = None
+    ) -> tuple[float, ...]:
+        """One loop iteration; ``imu6``: roll, pitch, yaw, p, q, r; ``trig``: optionally
+        sin/cos of roll and pitch as an estimator passes them (sin r, cos r, sin p, cos p)."""
+        vals = list(imu6) + (list(trig) if trig is not None else [0.0, 1.0, 0.0, 1.0])
+        self.c.lib.ql_host_fw_step(self.buf, t_us, f32(vals), int(trig is not None), self._pulses)
         return tuple(self._pulses[: self.params.n_rotors])
 
     def status(self, t_us: int) -> Status:
@@ -459,20 +464,19 @@ class Firmware:
 
 
 class Estimator:
+    """The C attitude estimator fed with raw MPU-6000 words (sensor frame)."""
+
     def __init__(self, tau_s: float = 1.0) -> None:
         self.c = core()
         self.buf = self.c.alloc(7)
         self.c.lib.ql_host_est_init(self.buf, tau_s)
-        self._out = (C.c_float * 6)()
+        self._out = (C.c_float * 10)()
 
-    def update(self, acc: Sequence[float], gyro: Sequence[float], dt: float) -> tuple[float, ...]:
-        self.c.lib.ql_host_est_update(self.buf, f32(acc), f32(gyro), dt, self._out)
+    def update(self, raw7: Sequence[int], dt: float) -> tuple[float, ...]:
+        """Returns roll, pitch, yaw, p, q, r, sin roll, cos roll, sin pitch, cos pitch."""
+        r = (C.c_int16 * 7)(*(int(x) for x in raw7))
+        self.c.lib.ql_host_est_update(self.buf, r, dt, self._out)
         return tuple(self._out)
 
-
-def mpu_to_frd(raw7: Sequence[int]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    lib = core().lib
-    r = (C.c_int16 * 7)(*raw7)
-    a, g = (C.c_float * 3)(), (C.c_float * 3)()
-    lib.ql_host_mpu_to_frd(r, a, g)
-    return tuple(a), tuple(g)
+    def integrate_yaw(self, on: bool) -> None:
+        self.c.lib.ql_host_est_set_integrate_yaw(self.buf, int(on))
