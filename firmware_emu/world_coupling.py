@@ -5,8 +5,9 @@ Model, in the order the world applies it (pure functions of the plants' states):
 
 * **Magnet approach.** While the two magnet faces are closer than the magnet's range, the pull
   ``F(|d|)`` of `CouplingAssembly.magnet_force` (inverse square in the face distance |d|) acts
-  along the line between the face centres on both plants (``f_ext``), and its moment about each
-  CG (faces ``offset/2`` along each vehicle's z axis) as ``m_ext``. The world integrates this at
+  on both plants (``f_ext``), nearly along the upper's axis with a centring shear (see
+  `magnet_wrench`), and its moment about each CG (faces ``offset/2`` along each vehicle's z
+  axis) as ``m_ext``. The world integrates this at
   the plant rate (1 kHz) so the steep near-contact pull is resolved. This replaces the thesis's
   assumption that the upper holds station during pull-in: both vehicles and their controllers
   feel the pull, and the impulse it gives is in the plants' velocities at contact.
@@ -104,12 +105,17 @@ ZERO_WRENCH = Wrench(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
 
 def magnet_wrench(cfg: CouplingConfig, yu: np.ndarray, yl: np.ndarray) -> Wrench:
     """Pull between the faces (zero beyond range or once the lower face is past the upper's)."""
-    fu, fl, Ru, Rl, d_u = faces(cfg, yu, yl)
-    d = fl - fu
-    dist = float(np.linalg.norm(d))
+    _, _, Ru, Rl, d_u = faces(cfg, yu, yl)
+    dist = float(np.linalg.norm(d_u))
     if not cfg.magnet or d_u[2] > 0.0 or dist > cfg.assembly.range_m or dist < 1e-12:
         return ZERO_WRENCH
-    f = cfg.assembly.magnet_force(dist) * d / dist  # on the upper, toward the lower
+    # Direction: between point poles it would be d itself, which turns sideways as the gap
+    # closes over a lateral miss (31 N of shear at contact for a 2 mm miss). Two discs face to
+    # face pull mainly along their axes and centre with a shear ≈ F · miss / r_magnet, so the
+    # direction used is (miss, gap + r_magnet), in the upper's frame.
+    r_m = 0.5 * cfg.assembly.magnet_diameter_m
+    n_u = np.array([d_u[0], d_u[1], d_u[2] - r_m])
+    f = cfg.assembly.magnet_force(dist) * (Ru @ (n_u / float(np.linalg.norm(n_u))))
     h = 0.5 * cfg.offset_m
     m_u = np.cross([0.0, 0.0, -h], Ru.T @ f)
     m_l = np.cross([0.0, 0.0, h], Rl.T @ -f)

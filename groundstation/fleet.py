@@ -60,12 +60,9 @@ class GroundStation:
         self.stations[name].goto(position, yaw, velocity, t_ref=t)
         for chaser, plan in self.plans.items():
             st = self.stations[chaser]
-            if plan.lower == name and st.mode is Mode.INTERCEPT:
-                if st.tracker is not None:
-                    st.tracker.maneuver(t)
-                if st.scheduler is not None:
-                    for msg in st.scheduler.notify(t, TARGET_MANEUVER):
-                        st.note(f"{chaser}: {msg}")
+            if plan.lower == name and st.mode is Mode.INTERCEPT and st.scheduler is not None:
+                for msg in st.scheduler.notify(t, TARGET_MANEUVER):
+                    st.note(f"{chaser}: {msg}")
 
     def land(self, name: str) -> None:
         self.stations[name].land()

@@ -23,13 +23,15 @@ import numpy as np
 from groundstation.control.downwash import DownwashMap
 from groundstation.control.frames import wrap_angle, yaw_body_to_imu
 from groundstation.control.highlevel import HighLevelController, HLOutput, HLParams
-from groundstation.control.intercept import Docking, InterceptParams, TargetTracker
+from groundstation.control.intercept import Docking, InterceptParams
 from groundstation.control.joint import JointOutput, JointParams, joint_outputs
 from groundstation.control.schedule import GainSchedule, Scheduler
 from groundstation.control.trim import Trim, TrimParams
 from groundstation.estimation import AlphaBetaFilter, AlphaBetaParams
 from groundstation.mocap import MocapFrame
 from groundstation.protocol.messages import Command, CommandKind, Setpoint
+
+BRAKE_MAX_M = 0.4  # farthest braking set point at coupling [m] (0.4 m/s target, kd/kp 1.5)
 
 
 class StationError(ValueError):
@@ -105,7 +107,6 @@ class VehicleStation:
         self.track = Track(0.0, np.zeros(3), np.zeros(3), 0.0)
         self.scheduler: Scheduler | None = None
         self.docking: Docking | None = None
-        self.tracker: TargetTracker | None = None
         self.target: str | None = None  # INTERCEPT: whom; COUPLED: the partner
         self.joint: JointParams | None = None  # COUPLED upper
         self.joint_out: JointOutput | None = None  # COUPLED: this tick's joint output
@@ -167,7 +168,6 @@ class VehicleStation:
         """Chase ``target`` with the interception law and dock on it from above."""
         self.target = target
         self.docking = Docking(params, t)
-        self.tracker = TargetTracker(params)
         self.scheduler = Scheduler(schedule, t)
         self.upper_role = True
         if self.trim is not None:
@@ -182,14 +182,28 @@ class VehicleStation:
         joint: JointParams,
         schedule: GainSchedule | None = None,
     ) -> None:
-        """Become part of a coupled stack; the upper holds where it is, the lower follows."""
+        """Become part of a coupled stack; the upper brakes to a stop, the lower follows.
+
+        The stack may be moving (an interception); its first horizontal set point is the point
+        at which the first joint gains ask for zero acceleration, ``p + v · kd/kp`` per axis, so
+        the PD brakes it smoothly instead of yanking it back to where it was caught; vertically
+        it holds the height at which it was caught.
+        """
         self.target, self.upper_role, self.joint = partner, upper, joint
         self.docking = None
         self.joint_out = None
         self.scheduler = None if schedule is None else Scheduler(schedule, t)
         if self.trim is not None:
             self.trim.reset()
-        self.pos_sp, self.vel_sp, self._t_ref = self.filter.pos.copy(), np.zeros(3), None
+        g = schedule.stages[0].gains if schedule is not None else self.hl_params.gains
+        ratio = np.divide(g.kd, g.kp, out=np.zeros(3), where=np.asarray(g.kp) > 0.0)
+        ratio[2] = 0.0  # vertically: hold the height (a descending stack must not sink on)
+        ahead = self.filter.vel * ratio
+        n = float(np.linalg.norm(ahead))
+        if n > BRAKE_MAX_M:  # the velocity estimate right after the impact can be inflated
+            ahead *= BRAKE_MAX_M / n
+        self.pos_sp = self.filter.pos + ahead
+        self.vel_sp, self._t_ref = np.zeros(3), None
         self.yaw_sp = self._last_yaw
         role = "upper" if upper else ("lower, active" if joint.lower_active else "lower, passive")
         if not upper and not joint.lower_active:
@@ -290,6 +304,8 @@ class VehicleStation:
             params = replace(params, mass_kg=params.mass_kg / eta)
         self.reference_pos = target
         ff = self._trim(t, target - pos)
+        if self.mode is Mode.INTERCEPT and self.docking is not None:
+            ff = ff + self.docking.params.drag_ff_per_s * vel_sp
         return HighLevelController(params).compute(pos, vel, yaw, target, vel_sp, yaw_sp, ff)
 
     def _downwash(self, peers: Mapping[str, Track]) -> float:
@@ -307,10 +323,10 @@ class VehicleStation:
     def _intercept_reference(
         self, t: float, pos: np.ndarray, peers: Mapping[str, Track]
     ) -> tuple[np.ndarray, np.ndarray, float]:
-        assert self.target is not None and self.docking is not None and self.tracker is not None
+        assert self.target is not None and self.docking is not None
         tgt = peers[self.target]
         p = self.docking.params
-        tpos, tvel = self.tracker.update(t, tgt.pos, tgt.vel)
+        tpos, tvel = tgt.pos, tgt.vel
         aim_now = tpos + np.array([*p.aim_lateral_m, p.linkage_offset_m + self.docking.h])
         err = aim_now - pos
         offset, rate, events = self.docking.aim(

@@ -35,19 +35,21 @@ TARGET_SPEED_M_S = 0.4  # target's set velocity [m/s] (thesis fig 3.10 scale)
 
 # Interception gains (3.3.3). Launch: ωn ≈ 1 rad/s, ζ ≈ 1, so a 1–2 m initial error stays
 # under the 20° tilt limit; pursuit: the foundation's tuned gains (ωn 1.4, ζ 0.6–0.85); docking:
-# ωn ≈ 2 rad/s, ζ ≈ 0.8 for the 15 mm capture envelope. Raised after 3 s in stage and after
-# the error stayed < 0.15 m for 1 s; a target manoeuvre restarts at launch gains.
+# ωn ≈ 2 rad/s, ζ ≈ 0.8 for the 15 mm capture envelope. Raised after 3 s of low gains
+# ("launch" then "reacquire") and after the error stayed < 0.15 m for 1 s; a target manoeuvre
+# restarts at "reacquire" (1.5 s of low gains). Docking trim: Ki = 3 < Kp Kd = 12.8.
 LAUNCH = PDGains(kp=(1.0, 1.0, 1.5), kd=(2.0, 2.0, 2.4))
 PURSUIT = PDGains(kp=(2.0, 2.0, 2.0), kd=(1.7, 1.7, 2.4))
 DOCK = PDGains(kp=(4.0, 4.0, 3.0), kd=(3.2, 3.2, 3.2))
 INTERCEPT_SCHEDULE = GainSchedule(
     "intercept",
     (
-        Stage("launch", LAUNCH, Advance(after_s=3.0)),
+        Stage("launch", LAUNCH, Advance(after_s=1.5)),
+        Stage("reacquire", LAUNCH, Advance(after_s=1.5)),
         Stage("pursuit", PURSUIT, Advance(after_s=2.0, error_below_m=0.15, hold_s=1.0)),
-        Stage("dock", DOCK, trim_ki=(2.0, 2.0, 1.5)),
+        Stage("dock", DOCK, trim_ki=(3.0, 3.0, 1.5)),
     ),
-    restart_on=(("target_maneuver", "launch"),),
+    restart_on=(("target_maneuver", "reacquire"),),
 )
 # Joint controller (stack, m_T = 1.14 kg): moderate right after coupling, critically damped in z
 # (kd = 2 sqrt(kp)); raised after 3 s once the error stayed < 0.1 m for 1 s.

@@ -26,14 +26,23 @@ PULSE_FLOOR_US, PULSE_CEIL_US = 1100.0, 2000.0  # ESC range (autopilot defaults)
 
 
 def _sat_time(rec: Recording, name: str, hl_rate_hz: float) -> tuple[float, float]:
-    """(ground-station saturation time, motor saturation time) in flight [s]."""
+    """(ground-station saturation time, motor saturation time) in flight [s].
+
+    Flight ends when the station reports a landing (a landed stack idles on its autopilots'
+    attitude loops with motors at the floor pulse, which is not saturation).
+    """
     a = rec.vehicles[name].arrays()
-    hl = a["hl_saturated"][a["hl_t"] >= 0.0]
-    t, st, pulses = a["t"], a["state"], a["pulses_us"]
+    landed = [t - rec.t_flight_start for t, e in rec.events if "landed" in e]
+    t_end = min(landed) if landed else math.inf
+    hl = a["hl_saturated"][(a["hl_t"] >= 0.0) & (a["hl_t"] < t_end)]
+    keep = a["t"] < t_end
+    t, st, pulses = a["t"][keep], a["state"][keep], a["pulses_us"][keep]
     if not len(t):
         return float(np.sum(hl)) / hl_rate_hz, 0.0
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
-    flying = (st[:, 2] > 0.1) & np.all(pulses > PULSE_FLOOR_US - 50.0, axis=1)
+    # airborne, armed and not idling (idle sends every motor the floor pulse)
+    idle = np.all(pulses <= PULSE_FLOOR_US + 0.5, axis=1)
+    flying = (st[:, 2] > 0.1) & np.all(pulses > PULSE_FLOOR_US - 50.0, axis=1) & ~idle
     at_limit = np.any((pulses <= PULSE_FLOOR_US + 0.5) | (pulses >= PULSE_CEIL_US - 0.5), axis=1)
     return float(np.sum(hl)) / hl_rate_hz, float(np.sum(flying & at_limit)) * dt
 

@@ -32,7 +32,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from groundstation.control.pd import ArrayLike3, PDGains, as_vec3, pd_acceleration
-from groundstation.estimation import AlphaBetaFilter, AlphaBetaParams
 
 
 @dataclass(frozen=True)
@@ -43,50 +42,19 @@ class InterceptParams:
     descent_time_s: float = 1.5  # higher up the descent rate is h / this ... [s]
     descent_speed_max_m_s: float = 0.6  # ... up to this [m/s]
     press_m: float = 0.02  # the descent reference ends this far below contact [m]
-    align_tol_m: float = 0.012  # horizontal error to start the descent [m] ...
-    align_z_tol_m: float = 0.03  # ... with the vertical error below this [m]
-    align_hold_s: float = 0.6  # ... held for this long [s]
-    abort_tol_m: float = 0.03  # lateral error that aborts the descent [m] ...
-    abort_below_m: float = 0.05  # ... unless the docking height is already below this [m]
+    # Descent gate: the descent itself takes ≈ 3 s more to align, and within the last few
+    # centimetres the magnets pull the faces concentric (misses at contact are < 2 mm).
+    align_tol_m: float = 0.02  # horizontal error to start the descent [m] ...
+    align_z_tol_m: float = 0.06  # ... with the vertical error below this [m]
+    align_hold_s: float = 0.4  # ... held for this long [s]
+    abort_tol_m: float = 0.05  # lateral error that aborts the descent [m] ...
+    abort_below_m: float = 0.1  # ... unless the docking height is already below this [m]
     yaw_offset_rad: float = 0.0  # chaser yaw = target yaw + this (thesis: matching, 0)
-    # The chaser's smoothed view of the target (`TargetTracker`): constant-velocity alpha-beta
-    # filter with a low acceleration spread and a "measurement" spread of the target's wobble.
-    track_accel_sigma_m_s2: float = 0.01
-    track_meas_sigma_m: float = 0.05
-    retrack_s: float = 2.0  # after a target manoeuvre, follow its raw track this long [s]
+    # Drag feed-forward: a_ff = this × the aim velocity [1/s]. Linear drag D/m of the flying
+    # vehicle (HORC quad with assembly: 0.1 kg/s / 0.57 kg); without it a PD chasing a target at
+    # 0.4 m/s lags by D v/(m Kp), 18 mm with the docking gains, more than the capture envelope.
+    drag_ff_per_s: float = 0.175
     aim_lateral_m: tuple[float, float] = (0.0, 0.0)  # deliberate aim error (tests, sweeps) [m]
-
-
-class TargetTracker:
-    """The target as the chaser aims at it: its raw track, smoothed by a slow filter.
-
-    Why: under the chaser the target is pushed about by the chaser's wake (uneven thrust loss
-    on its rotors as the offset changes). A chaser that follows every such excursion moves its
-    wake with the target and the two settle into a slow limit cycle (simulation, 0.1–0.5 m at
-    about 0.15 Hz). Aiming at a constant-velocity fit of the target's motion (bandwidth
-    ≈ 0.4 rad/s with the defaults) lets the target's own controller bring it back under a
-    steady chaser. A constant-velocity target is tracked without lag; after a manoeuvre the raw
-    track is used for ``retrack_s`` and the filter restarts from it.
-    """
-
-    def __init__(self, params: InterceptParams) -> None:
-        self.params = params
-        self.filter = AlphaBetaFilter(
-            AlphaBetaParams(params.track_accel_sigma_m_s2, params.track_meas_sigma_m)
-        )
-        self._raw_until = -math.inf
-
-    def maneuver(self, t: float) -> None:
-        self._raw_until = t + self.params.retrack_s
-
-    def update(self, t: float, pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Fold in the target's raw track (position [m], velocity [m/s]); the aim's view of it."""
-        f = self.filter
-        if f.t is None or t < self._raw_until:
-            f.reset(t, pos)
-            f.vel = np.array(vel, dtype=float)
-            return np.array(pos, dtype=float), np.array(vel, dtype=float)
-        return f.update(t, pos)
 
 
 def intercept_acceleration(

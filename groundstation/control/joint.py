@@ -81,7 +81,9 @@ class DetectorParams:
     """
 
     dist_tol_m: float = 0.008  # | |Δp| − offset | [m]: 5 mm more and the faces are apart
-    lateral_tol_m: float = 0.065  # horizontal distance, offset · sin 25° [m]
+    # horizontal distance [m]: offset · sin 13°; a chaser pressed down beside the target (no
+    # contact beyond the 50 mm plates, frames not modelled) must not look coupled
+    lateral_tol_m: float = 0.035
     speed_tol_m_s: float = 0.15  # relative speed (mocap velocity noise ≈ 0.03 m/s) [m/s]
     ticks: int = 2  # consecutive HL ticks
 
