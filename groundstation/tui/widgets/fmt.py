@@ -13,7 +13,8 @@ def num(value: float | None, width: int = 7, prec: int = 2) -> str:
     """`value` right-aligned in `width` with `prec` decimals, or a dash when unknown/non-finite."""
     if value is None or not math.isfinite(value):
         return DASH.rjust(width)
-    return f"{value:{width}.{prec}f}"
+    text = f"{value:{width}.{prec}f}"
+    return text.replace("-0." + "0" * prec, " 0." + "0" * prec) if prec else text
 
 
 def deg(value_rad: float | None, width: int = 6, prec: int = 1) -> str:

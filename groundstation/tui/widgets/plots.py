@@ -25,6 +25,7 @@ from groundstation.bus import VehicleView
 _DOT = ((0x01, 0x02, 0x04, 0x40), (0x08, 0x10, 0x20, 0x80))
 LABEL_W = 8
 REDRAW_PERIOD_S = 0.1
+GAP_S = 1.0  # samples further apart than this are not joined (link or runtime silent)
 
 
 def _y_range(values: Sequence[float], min_span: float) -> tuple[float, float]:
@@ -66,21 +67,32 @@ def render_chart(
     setp = [0] * (plot_w * height)
 
     def trace(grid: list[int], ys: Sequence[float | None]) -> None:
-        prev: int | None = None
-        prev_x = -2
+        """Plot `ys` as a connected line; a gap longer than `GAP_S` (or a None) breaks it."""
+        prev_x, prev_r, prev_t = -1, -1, -math.inf
         for k in range(i0, len(ts)):
             y = ys[k]
             if y is None or not math.isfinite(y):
-                prev = None
+                prev_x = -1
                 continue
-            x = int((ts[k] - t_start) * scale_x)
-            r = round((hi - y) * scale_y)
-            a, b = (r, r) if prev is None or x - prev_x > 1 else (min(prev, r), max(prev, r))
-            cell_x, sub_x = divmod(x, 2)
-            for rr in range(max(a, 0), min(b, dots_h - 1) + 1):
-                cell_y, sub_y = divmod(rr, 4)
-                grid[cell_y * plot_w + cell_x] |= _DOT[sub_x][sub_y]
-            prev, prev_x = r, x
+            x = min(int((ts[k] - t_start) * scale_x), dots_w - 1)
+            r = min(max(round((hi - y) * scale_y), 0), dots_h - 1)
+            if prev_x < 0 or ts[k] - prev_t > GAP_S or x < prev_x:
+                segs = [(x, r, r)]
+            elif x == prev_x:
+                segs = [(x, min(prev_r, r), max(prev_r, r))]
+            else:  # one vertical run per dot column from the last point to this one
+                segs = []
+                last = prev_r
+                for cx in range(prev_x + 1, x + 1):
+                    cr = round(prev_r + (r - prev_r) * (cx - prev_x) / (x - prev_x))
+                    segs.append((cx, min(last, cr), max(last, cr)))
+                    last = cr
+            for cx, a, b in segs:
+                cell_x, sub_x = divmod(cx, 2)
+                for rr in range(a, b + 1):
+                    cell_y, sub_y = divmod(rr, 4)
+                    grid[cell_y * plot_w + cell_x] |= _DOT[sub_x][sub_y]
+            prev_x, prev_r, prev_t = x, r, ts[k]
 
     trace(setp, sps)
     trace(meas, values)

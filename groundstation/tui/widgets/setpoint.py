@@ -36,7 +36,8 @@ def parse_field(name: str, text: str) -> float:
 
 
 def fmt_field(name: str, value: float) -> str:
-    return f"{value:.1f}" if name == "yaw" else f"{value:.2f}"
+    text = f"{value:.1f}" if name == "yaw" else f"{value:.2f}"
+    return text.removeprefix("-") if float(text) == 0.0 else text  # no "-0.00"
 
 
 class SetpointEntry(Vertical):
