@@ -12,9 +12,10 @@ never disturbs it:
 
 Timing: `select.select` has microsecond timeouts (epoll's are milliseconds). The log file's
 chunk flush (zstd, ~1 s of data) is triggered only right after a tick, never just before
-one. Period statistics leave out the first `WARMUP_S` (first-use costs). The pipe to the UI
-is written by a sender thread from a bounded outbox, so a UI that
-stops reading costs snapshots, never the loop's timing. Period error is |Δt_tick − 1/rate|.
+one, and the file itself is written by a background thread (`bgfile`), so a disk that stalls
+never stalls the loop. The pipe to the UI is written by a sender thread from a bounded
+outbox, so a UI that stops reading costs snapshots, never the loop's timing. Period error is
+|Δt_tick − 1/rate|; its statistics leave out the first `WARMUP_S` (first-use costs).
 """
 
 from __future__ import annotations
@@ -34,8 +35,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from pathlib import Path
-from typing import Any
+from typing import IO, Any, cast
 
+from groundstation.bgfile import BackgroundFile
 from groundstation.bus import (
     EventRecord,
     RequestResult,
@@ -193,6 +195,7 @@ class Runtime:
         self._flush_clock = 0.0
         self.writer = LogWriter(
             self.log_path,
+            opener=lambda p: cast(IO[bytes], BackgroundFile(p)),  # disk stalls stay off the loop
             clock=lambda: self._flush_clock,
             metadata={
                 "source": "groundstation runtime",

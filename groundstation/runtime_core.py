@@ -21,12 +21,11 @@ the pipe to the UI; it calls these methods and moves bytes. Safety policy lives 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Any
 
 from groundstation.bus import (
     EventRecord,
-    LinkView,
     RequestResult,
     SetGains,
     SetTarget,
@@ -35,17 +34,15 @@ from groundstation.bus import (
     StartScenario,
     UiRequest,
     VehicleAction,
-    VehicleView,
 )
 from groundstation.config import StationSettings, VehicleConfig
 from groundstation.control.pd import ControlError, PDGains
 from groundstation.fleet import GroundStation
-from groundstation.links import CONNECTED, CONNECTING, LOST
+from groundstation.links import CONNECTED, LOST
 from groundstation.mcaplog import (
     LOOP_TOPIC,
     OPERATOR_TOPIC,
     LogLevel,
-    VehicleTopics,
     hl_command_from_output,
     pose_in_frame,
     setpoint,
@@ -54,7 +51,6 @@ from groundstation.mcaplog.payloads import log_message
 from groundstation.mcaplog.topics import EVENTS_TOPIC
 from groundstation.mocap import MocapFrame
 from groundstation.protocol import v2
-from groundstation.protocol.codecs import codec_for
 from groundstation.protocol.messages import (
     ACK_REASON_TEXT,
     AckReason,
@@ -65,114 +61,25 @@ from groundstation.protocol.messages import (
     Telemetry,
     VehicleMode,
 )
-from groundstation.runtime_stats import LatencyTracker, RateMeter, downlink_floor_s
-from groundstation.station import Mode, StationError, StationTick, VehicleStation
+from groundstation.runtime_vehicle import (
+    LogRecord,
+    Pending,
+    PendingRequest,
+    VehicleLink,
+    VehicleState,
+    autopilot_payload,
+    describe,
+    link_stats,
+    ns,
+    raw_payload,
+    station_payload,
+    vehicle_view,
+)
+from groundstation.station import Mode, StationError, VehicleStation
 from groundstation.validation import ValidationError, validate_target
 
 ACTIONS = ("arm", "disarm", "hold", "land", "kill", "idle", "calibrate")
-TELEMETRY_FRAME_BYTES = v2.frame_len(v2.MsgId.TELEMETRY)
 _LEVELS = {"info": LogLevel.INFO, "warning": LogLevel.WARNING, "error": LogLevel.ERROR}
-
-
-def ns(t: float) -> int:
-    return max(0, round(t * 1e9))
-
-
-@dataclass(frozen=True)
-class VehicleLink:
-    """Which port a vehicle is on, and its protocol."""
-
-    name: str
-    url: str
-    protocol: str = "v2"  # "v1" (thesis: set points only) or "v2"
-
-
-@dataclass(frozen=True)
-class LogRecord:
-    topic: str
-    t: float  # runtime clock [s]
-    payload: dict[str, Any]
-
-
-@dataclass
-class _Pending:
-    command: Command
-    sent_t: float
-    tries: int
-    request_id: int | None
-
-
-@dataclass
-class _Request:
-    request: UiRequest
-    parts: set[str]
-    failures: list[str] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
-
-
-def _xyz(v: Any) -> dict[str, float]:
-    return {"x": float(v[0]), "y": float(v[1]), "z": float(v[2])}
-
-
-def _t3(v: Any) -> tuple[float, float, float]:
-    return (float(v[0]), float(v[1]), float(v[2]))
-
-
-def _raw(t: float, data: bytes) -> dict[str, Any]:
-    return {"t": t, "n": len(data), "hex": data.hex()}
-
-
-def describe(req: UiRequest) -> dict[str, Any]:
-    """A request as plain JSON-able data (for the log)."""
-    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(req).items()}
-
-
-class _Vehicle:
-    """Everything the core keeps per vehicle besides its `VehicleStation`."""
-
-    def __init__(self, cfg: VehicleConfig, link: VehicleLink, s: StationSettings) -> None:
-        self.cfg = cfg
-        self.name = cfg.name
-        self.url = link.url
-        self.protocol = link.protocol
-        codec = codec_for(link.protocol, "ground")
-        self.encoder = codec.encoder
-        self.decoder = codec.decoder
-        self.topics = VehicleTopics.of(cfg.name)
-        self.link_state = CONNECTING
-        self.reconnects = 0
-        self.dropped = 0
-        self.last_error = ""
-        self.telemetry: Telemetry | None = None
-        self.telemetry_t: float | None = None
-        self.armed = False  # from telemetry, or from an accepted ARM/DISARM/KILL since
-        self.heartbeat_t: float | None = None
-        self.latency = LatencyTracker(
-            downlink_floor_s(TELEMETRY_FRAME_BYTES, s.baud, s.radio), seq_mask=0xFF
-        )
-        self.rx_frames, self.tx_frames = RateMeter(), RateMeter()
-        self.rx_bytes, self.tx_bytes = RateMeter(), RateMeter()
-        self.rx_last_t: float | None = None
-        self.frame: MocapFrame | None = None  # newest, not yet given to the station
-        self.last_frame: MocapFrame | None = None
-        self.last_frame_rx: float | None = None
-        self.out = bytearray()
-        self.pending: dict[int, _Pending] = {}
-        self.cmd_seq = 0
-        self.last_tick: StationTick | None = None
-        self.last_sent_tick: StationTick | None = None
-        self.stale = False
-        self.prev_mode: Mode = Mode.IDLE
-        self.hb_seq = 0
-
-    def connected(self) -> bool:
-        return self.link_state == CONNECTED
-
-    def mocap_age(self, t: float) -> float | None:
-        return None if self.last_frame_rx is None else t - self.last_frame_rx
-
-    def height(self) -> float | None:
-        return None if self.last_frame is None else self.last_frame.position[2]
 
 
 class StationCore:
@@ -189,8 +96,8 @@ class StationCore:
         missing = [v.name for v in vehicles if v.name not in by_name]
         if missing:
             raise ValueError(f"no link given for {', '.join(missing)}")
-        self.v: dict[str, _Vehicle] = {
-            c.name: _Vehicle(c, by_name[c.name], self.settings) for c in vehicles
+        self.v: dict[str, VehicleState] = {
+            c.name: VehicleState(c, by_name[c.name], self.settings) for c in vehicles
         }
         self.fleet = GroundStation(
             {c.name: VehicleStation(c.name, c.hl_params(), c.station_config()) for c in vehicles}
@@ -198,7 +105,7 @@ class StationCore:
         self.events: list[EventRecord] = []
         self.results: list[RequestResult] = []
         self.log: list[LogRecord] = []
-        self._requests: dict[int, _Request] = {}
+        self._requests: dict[int, PendingRequest] = {}
         self._next_request = 1
         self._next_heartbeat = 0.0
         self._next_stats = 0.0
@@ -312,7 +219,7 @@ class StationCore:
         names = self._targets(req.vehicle)
         rid = self._next_request
         self._next_request += 1
-        pend = _Request(req, set())
+        pend = PendingRequest(req, set())
         self._requests[rid] = pend
         for n in names:
             try:
@@ -359,7 +266,7 @@ class StationCore:
         return self._command(t, v, kind, rid, action)
 
     def _command(
-        self, t: float, v: _Vehicle, kind: CommandKind, rid: int | None, what: str
+        self, t: float, v: VehicleState, kind: CommandKind, rid: int | None, what: str
     ) -> str | None:
         if v.protocol != "v2" or v.encoder is None:
             if kind is CommandKind.KILL:
@@ -379,7 +286,7 @@ class StationCore:
         cmd = Command(kind, v.cmd_seq)
         v.out += v.encoder.encode(cmd)
         v.tx_frames.add(t)
-        v.pending[cmd.seq] = _Pending(cmd, t, 1, rid)
+        v.pending[cmd.seq] = Pending(cmd, t, 1, rid)
         if rid is not None:
             self._requests[rid].parts.add(v.name)
         return None
@@ -392,7 +299,7 @@ class StationCore:
         ok = not pend.failures
         self._answer(t, pend.request, ok, "; ".join(pend.failures + pend.notes))
 
-    def _resolve(self, t: float, v: _Vehicle, p: _Pending, ok: bool, msg: str) -> None:
+    def _resolve(self, t: float, v: VehicleState, p: Pending, ok: bool, msg: str) -> None:
         if p.request_id is None:
             if not ok:
                 self.event(t, "warning", msg, v.name)
@@ -459,9 +366,7 @@ class StationCore:
             return
         v.rx_bytes.add(t, len(data))
         v.rx_last_t = t
-        self.log.append(
-            LogRecord(v.topics.serial_rx, t, {"t": t, "n": len(data), "hex": data.hex()})
-        )
+        self.log.append(LogRecord(v.topics.serial_rx, t, raw_payload(t, data)))
         if v.decoder is None:
             return
         for msg in v.decoder.feed(data):
@@ -473,7 +378,7 @@ class StationCore:
             elif isinstance(msg, Heartbeat):
                 v.heartbeat_t = t
 
-    def _telemetry(self, t: float, v: _Vehicle, m: Telemetry) -> None:
+    def _telemetry(self, t: float, v: VehicleState, m: Telemetry) -> None:
         prev = v.telemetry
         if prev is not None and m.t < prev.t - 0.5:
             self.event(
@@ -491,24 +396,7 @@ class StationCore:
             LogRecord(
                 v.topics.autopilot,
                 t,
-                {
-                    "t": t,
-                    "vehicle_t": m.t,
-                    "mode": m.mode.name,
-                    "led_on": m.led_on,
-                    "calibration_remaining_s": m.calibration_remaining_s,
-                    "armed": m.armed,
-                    "failsafe_stage": m.failsafe.name,
-                    "attitude": list(m.attitude),
-                    "rates": list(m.rates),
-                    "pulses_us": list(m.pulses_us),
-                    "loop_rate_hz": m.loop_rate_hz,
-                    "frames_good": m.frames_good,
-                    "frames_bad": m.frames_bad,
-                    "bytes_skipped": m.bytes_skipped,
-                    "last_seq": m.last_seq,
-                    "last_seq_t": m.last_seq_t,
-                },
+                autopilot_payload(t, m),
             )
         )
         st = self.station(v.name)
@@ -539,10 +427,10 @@ class StationCore:
                 v.name,
             )
 
-    def _arm_pending(self, v: _Vehicle) -> bool:
+    def _arm_pending(self, v: VehicleState) -> bool:
         return any(p.command.kind is CommandKind.ARM for p in v.pending.values())
 
-    def _ack(self, t: float, v: _Vehicle, ack: CommandAck) -> None:
+    def _ack(self, t: float, v: VehicleState, ack: CommandAck) -> None:
         p = v.pending.get(ack.seq & 0xFF)
         if p is None or p.command.kind is not ack.kind:
             return
@@ -637,17 +525,7 @@ class StationCore:
                 LogRecord(
                     v.topics.station,
                     t,
-                    {
-                        "t": t,
-                        "mode": tk.mode.value,
-                        "position_estimate": _xyz(tk.pos_est),
-                        "velocity_estimate": _xyz(tk.vel_est),
-                        "position_setpoint": _xyz(st.pos_sp),
-                        "reference": _xyz(st.reference_pos),
-                        "yaw_setpoint": st.yaw_sp,
-                        "sent": sent,
-                        "mocap_age_s": age,
-                    },
+                    station_payload(t, tk, st, sent, age),
                 )
             )
             if tk.hl is not None:
@@ -662,7 +540,7 @@ class StationCore:
         if t >= self._next_stats:
             self._next_stats = t + 1.0 / s.link_stats_hz
             for v in self.v.values():
-                self.log.append(LogRecord(v.topics.link, t, self._link_stats(t, v)))
+                self.log.append(LogRecord(v.topics.link, t, link_stats(t, v)))
 
     def take_output(self, t: float, name: str) -> bytes:
         """Bytes queued for `name`'s port (cleared); logged as sent."""
@@ -672,35 +550,10 @@ class StationCore:
         data = bytes(v.out)
         v.out.clear()
         v.tx_bytes.add(t, len(data))
-        self.log.append(
-            LogRecord(v.topics.serial_tx, t, {"t": t, "n": len(data), "hex": data.hex()})
-        )
+        self.log.append(LogRecord(v.topics.serial_tx, t, raw_payload(t, data)))
         return data
 
     # ----------------------------------------------------------------- views
-    def _link_stats(self, t: float, v: _Vehicle) -> dict[str, Any]:
-        p50, p99 = v.latency.percentiles()
-        c = None if v.decoder is None else getattr(v.decoder, "counters", None)
-        return {
-            "t": t,
-            "url": v.url,
-            "state": v.link_state,
-            "protocol": v.protocol,
-            "bytes_tx": v.tx_bytes.total,
-            "bytes_rx": v.rx_bytes.total,
-            "frames_ok": 0 if c is None else c.frames_ok,
-            "frames_bad": 0 if c is None else c.frames_bad,
-            "latency_s": p50,
-            "latency_p99_s": p99,
-            "latency_samples": v.latency.matched,
-            "rx_frames_per_s": v.rx_frames.rate(t),
-            "tx_frames_per_s": v.tx_frames.rate(t),
-            "rx_bytes_per_s": v.rx_bytes.rate(t),
-            "tx_bytes_per_s": v.tx_bytes.rate(t),
-            "reconnects": v.reconnects,
-            "dropped_bytes": v.dropped,
-        }
-
     def loop_record(
         self, t: float, p50: float | None, p99: float | None, extra: dict[str, Any]
     ) -> None:
@@ -719,59 +572,6 @@ class StationCore:
             )
         )
 
-    def _view(self, t: float, v: _Vehicle) -> VehicleView:
-        st = self.station(v.name)
-        p50, p99 = v.latency.percentiles()
-        c = None if v.decoder is None else getattr(v.decoder, "counters", None)
-        link = LinkView(
-            url=v.url,
-            state=v.link_state,
-            protocol=v.protocol,
-            rx_frames_per_s=v.rx_frames.rate(t),
-            tx_frames_per_s=v.tx_frames.rate(t),
-            bad_frames=0 if c is None else int(c.frames_bad),
-            vehicle_bad_frames=None if v.telemetry is None else v.telemetry.frames_bad,
-            latency_p50_s=p50,
-            latency_p99_s=p99,
-            rx_bytes_per_s=v.rx_bytes.rate(t),
-            tx_bytes_per_s=v.tx_bytes.rate(t),
-            budget_bytes_per_s=self.settings.baud / 10.0,
-            reconnects=v.reconnects,
-            rx_silent_s=None if v.rx_last_t is None else t - v.rx_last_t,
-            dropped_bytes=v.dropped,
-            last_error=v.last_error,
-        )
-        tl = v.telemetry
-        tk = v.last_sent_tick
-        f = v.last_frame
-        sp = None if tk is None else tk.setpoint
-        hl = None if tk is None else tk.hl
-        return VehicleView(
-            name=v.name,
-            station_mode=st.mode.value,
-            link=link,
-            vehicle_mode=None if tl is None else tl.mode.name,
-            led_on=None if tl is None else tl.led_on,
-            calibration_remaining_s=None if tl is None else tl.calibration_remaining_s,
-            armed=None if tl is None else v.armed,
-            failsafe=None if tl is None else tl.failsafe.name,
-            attitude_reported=None if tl is None else tl.attitude,
-            pulses_us=None if tl is None else tuple(tl.pulses_us),
-            telemetry_age_s=None if v.telemetry_t is None else t - v.telemetry_t,
-            position=None if f is None else _t3(f.position),
-            velocity=None if f is None else _t3(st.filter.vel),
-            yaw=None if f is None else f.yaw,
-            position_sp=_t3(st.pos_sp),
-            yaw_sp=float(st.yaw_sp),
-            attitude_cmd=None if sp is None else (sp.roll, sp.pitch, sp.yaw),
-            thrust_cmd_n=None if hl is None else hl.thrust_n,
-            thrust_cmd_us=None if sp is None else sp.thrust_us,
-            saturated=bool(hl is not None and hl.saturation.any),
-            mocap_age_s=v.mocap_age(t),
-            reference_position=_t3(st.reference_pos),
-            setpoints_sent=not v.stale and v.connected(),
-        )
-
     def gains(self) -> dict[str, dict[str, tuple[float, float, float]]]:
         out = {}
         for n, st in self.fleet.stations.items():
@@ -784,7 +584,10 @@ class StationCore:
     ) -> Snapshot:
         return Snapshot(
             t=t,
-            vehicles=tuple(self._view(t, v) for v in self.v.values()),
+            vehicles=tuple(
+                vehicle_view(t, v, self.station(v.name), self.settings.baud)
+                for v in self.v.values()
+            ),
             hl_rate_hz=self.settings.rate_hz,
             hl_period_error_p50_s=p50,
             hl_period_error_p99_s=p99,

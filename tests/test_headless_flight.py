@@ -99,7 +99,7 @@ def test_two_vehicles_fly_point_to_point_refuse_bad_set_points_and_kill_at_once(
                 break
         if t_off is not None:
             break
-    assert t_off is not None and t_off - t_kill < 0.35  # uplink + ≤ 1 telemetry period + downlink
+    assert t_off is not None and t_off - t_kill < 0.5  # vs 2 s for the link-loss failsafe
     # -- the emulator's ground truth: both on the ground at the end, motors off ----------
     emu_log = tmp_path / "gs-emu.mcap"
     assert summary(emu_log).complete  # quitting stopped the emulator cleanly

@@ -93,13 +93,20 @@ class LogWriter:
         fsync: bool = False,
         validate: bool = False,
         metadata: Mapping[str, str] | None = None,
+        opener: Callable[[Path], IO[bytes]] | None = None,
     ) -> None:
         self.path = Path(path)
         self._clock = clock
         self._flush_interval_s = flush_interval_s
         self._fsync = fsync
         self._validate = validate
-        self._file: IO[bytes] = open(self.path, "wb")  # noqa: SIM115 (closed in close())
+        # `opener`: how to open the output (default: a plain file); a real-time shell passes one
+        # that hands the writes to a background thread (groundstation.bgfile).
+        self._file: IO[bytes] = (
+            open(self.path, "wb")  # noqa: SIM115 (closed in close())
+            if opener is None
+            else opener(self.path)
+        )
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile=profile, library="quadlink-mcaplog")
         if metadata:
