@@ -37,7 +37,7 @@ void setup() {
     imu_ok = mpu_init();
     ql_est_init(&est, EST_TAU_S);
     t_prev = micros();
-    ql_fw_init(&fw, &kParams, QL_PROTOCOL, t_prev, 10.0f, 1.0f);
+    ql_fw_init(&fw, &kParams, QL_PROTOCOL, t_prev, 10.0f, 1.0f, XBEE_BAUD, 3.0f);
 }
 
 void loop() {
@@ -54,7 +54,7 @@ void loop() {
         ql_est_update(&est, raw, dt, &s);
     }
 
-    size_t n = uart_read(rx, sizeof rx);
+    size_t n = uart_read(rx, sizeof rx); /* also with none: the idle-line flush needs the call */
     uart_write(tx, ql_fw_receive(&fw, t, rx, n, tx, sizeof tx));
     bool send = ql_fw_outgoing_capture(&fw, t); /* the twin's point: before the step */
 

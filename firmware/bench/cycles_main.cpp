@@ -118,7 +118,7 @@ int main(void) {
     params.calibration_window_s = 0.02f;
     ql_est_init(&est, 1.0f);
     uint32_t t = 1000u;
-    ql_fw_init(&fw, &params, QL_PROTO_V2, t, 10.0f, 1.0f);
+    ql_fw_init(&fw, &params, QL_PROTO_V2, t, 10.0f, 1.0f, 19200u, 3.0f);
     int16_t raw[7] = {0, 0, 4096, 0, 0, 0, 0};
     uint8_t frame[QL_OVERHEAD + QL_LEN_SETPOINT];
     Split sp;

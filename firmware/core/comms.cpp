@@ -89,7 +89,7 @@ static void on_message(void* ctx, const QlMsg* m) {
 }
 
 void ql_fw_init(QlFirmware* fw, const QlParams* p, uint8_t protocol, uint32_t t_boot_us,
-                float telemetry_rate_hz, float heartbeat_rate_hz) {
+                float telemetry_rate_hz, float heartbeat_rate_hz, uint32_t baud, float idle_chars) {
     memset(fw, 0, sizeof(*fw));
     fw->protocol = protocol == QL_PROTO_V1 ? QL_PROTO_V1 : QL_PROTO_V2;
     ql_ap_init(&fw->ap, p, t_boot_us);
@@ -101,42 +101,55 @@ void ql_fw_init(QlFirmware* fw, const QlParams* p, uint8_t protocol, uint32_t t_
     clock_start(&fw->clock, t_boot_us);
     fw->boot_ms = fw->clock.ms;
     fw->boot_rem_us = fw->clock.rem_us;
+    fw->idle_us = idle_chars * 10.0f * 1e6f / (float)(baud ? baud : 1u);
 }
 
 const QlCounters* ql_fw_counters(const QlFirmware* fw) {
     return fw->protocol == QL_PROTO_V2 ? &fw->dec.v2.c : &fw->dec.v1.c;
 }
 
+static uint16_t pending(const QlFirmware* fw) {
+    return fw->protocol == QL_PROTO_V2 ? ql_v2_pending(&fw->dec.v2) : ql_v1_pending(&fw->dec.v1);
+}
+
 size_t ql_fw_receive(QlFirmware* fw, uint32_t t_us, const uint8_t* data, size_t n, uint8_t* out, size_t cap) {
-    if (!n) return 0;
+    bool flush = false;
+    if (n) {
+        fw->has_last_rx = true;
+        fw->last_rx_us = t_us;
+    } else if (!fw->has_last_rx || (float)ql_dt_us(t_us, fw->last_rx_us) < fw->idle_us || !pending(fw)) {
+        return 0;
+    } else {
+        fw->has_last_rx = false;
+        flush = true;
+    }
     fw->t_rx_us = t_us;
     fw->reply = out;
     fw->reply_cap = out ? cap : 0;
     fw->reply_len = 0;
-    if (fw->protocol == QL_PROTO_V2) ql_v2_feed(&fw->dec.v2, data, n);
-    else ql_v1_feed(&fw->dec.v1, data, n);
+    if (fw->protocol == QL_PROTO_V2) {
+        ql_v2_feed(&fw->dec.v2, data, n);
+        if (flush) ql_v2_flush(&fw->dec.v2);
+    } else {
+        ql_v1_feed(&fw->dec.v1, data, n);
+        if (flush) ql_v1_flush(&fw->dec.v1);
+    }
     fw->reply = 0;
     return fw->reply_len;
 }
 
 /* ------------------------------------------------------------------ telemetry */
+/* groundstation/protocol/telemetry.py TelemetryBuilder: the change in loop count over the
+ * change in time since the previous telemetry (0 before the second; kept if time stood still). */
 static float loop_rate(QlFirmware* fw, uint32_t t_us, uint32_t loops) {
-    /* append, then drop entries older than 1 s while more than 2 remain (the twin's window) */
-    uint8_t idx = (uint8_t)((fw->win_head + fw->win_n) % QL_LOOP_WINDOW);
-    if (fw->win_n == QL_LOOP_WINDOW) { /* full: drop the oldest (the twin's list would grow) */
-        fw->win_head = (uint8_t)((fw->win_head + 1) % QL_LOOP_WINDOW);
-        fw->win_n--;
+    if (fw->tlm_has_prev) {
+        int32_t dt = ql_dt_us(t_us, fw->tlm_prev_t_us);
+        if (dt > 0) fw->tlm_rate_hz = (float)(int32_t)(loops - fw->tlm_prev_loops) / ((float)dt * QL_US_TO_S);
     }
-    fw->win_t_us[idx] = t_us;
-    fw->win_loops[idx] = loops;
-    fw->win_n++;
-    while (fw->win_n > 2 && ql_dt_us(t_us, fw->win_t_us[fw->win_head]) > 1000000) {
-        fw->win_head = (uint8_t)((fw->win_head + 1) % QL_LOOP_WINDOW);
-        fw->win_n--;
-    }
-    int32_t dt = ql_dt_us(t_us, fw->win_t_us[fw->win_head]);
-    if (dt <= 0) return 0.0f;
-    return (float)(loops - fw->win_loops[fw->win_head]) / ((float)dt * QL_US_TO_S);
+    fw->tlm_has_prev = true;
+    fw->tlm_prev_t_us = t_us;
+    fw->tlm_prev_loops = loops;
+    return fw->tlm_rate_hz > 0.0f ? fw->tlm_rate_hz : 0.0f;
 }
 
 /* Round-half-up quantisation of a value already known to be finite and bounded well inside

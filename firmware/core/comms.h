@@ -13,7 +13,6 @@
 
 #define QL_PROTO_V1 1
 #define QL_PROTO_V2 2
-#define QL_LOOP_WINDOW 16   /* telemetry loop-rate window entries (10 Hz over 1 s needs 12) */
 #define QL_ACK_FRAME_LEN (QL_OVERHEAD + QL_LEN_ACK)
 #define QL_OUTGOING_MAX (2 * QL_OVERHEAD + QL_LEN_TELEMETRY + QL_LEN_HEARTBEAT)
 
@@ -49,9 +48,14 @@ struct QlFirmware {
     QlClock clock;
     uint32_t boot_ms;
     uint16_t boot_rem_us;
-    uint32_t win_t_us[QL_LOOP_WINDOW];
-    uint32_t win_loops[QL_LOOP_WINDOW];
-    uint8_t win_head, win_n;
+    /* telemetry loop rate (the protocol's TelemetryBuilder): loops/time since the last build */
+    bool tlm_has_prev;
+    uint32_t tlm_prev_t_us, tlm_prev_loops;
+    float tlm_rate_hz;
+    /* idle line: after idle_us without bytes, a partial frame is flushed (the twin's receive) */
+    float idle_us;
+    bool has_last_rx;
+    uint32_t last_rx_us;
     uint32_t heartbeats;           /* heartbeats received */
     QlHeartbeatWire last_heartbeat;
     uint8_t last_heartbeat_seq;
@@ -64,8 +68,10 @@ struct QlFirmware {
 };
 
 void ql_fw_init(QlFirmware* fw, const QlParams* p, uint8_t protocol, uint32_t t_boot_us,
-                float telemetry_rate_hz, float heartbeat_rate_hz);
-/* Bytes from the radio at t; writes the replies (acks) to out, returns their length. */
+                float telemetry_rate_hz, float heartbeat_rate_hz, uint32_t baud, float idle_chars);
+/* Bytes from the radio at t (call every loop, also with none: after idle_chars character
+ * times of silence a partial frame is flushed); writes the replies (acks) to out, returns
+ * their length. */
 size_t ql_fw_receive(QlFirmware* fw, uint32_t t_us, const uint8_t* data, size_t n, uint8_t* out, size_t cap);
 /* Telemetry and heartbeat due at t (v2 only); out needs QL_OUTGOING_MAX bytes.
  * = ql_fw_outgoing_capture(t) then ql_fw_outgoing_encode(out). The board captures at the

@@ -125,8 +125,8 @@ EXPORT void ql_host_ctrl_set_integrators(QlController* c, const float* integ) {
 
 /* ---------------------------------------------------------------- firmware (comms + autopilot) */
 EXPORT void ql_host_fw_init(QlFirmware* fw, const QlParams* p, int protocol, uint32_t t_boot_us, float tlm_hz,
-                            float hb_hz) {
-    ql_fw_init(fw, p, (uint8_t)protocol, t_boot_us, tlm_hz, hb_hz);
+                            float hb_hz, uint32_t baud, float idle_chars) {
+    ql_fw_init(fw, p, (uint8_t)protocol, t_boot_us, tlm_hz, hb_hz, baud, idle_chars);
 }
 EXPORT size_t ql_host_fw_receive(QlFirmware* fw, uint32_t t_us, const uint8_t* data, size_t n, uint8_t* out,
                                  size_t cap) {

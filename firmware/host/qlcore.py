@@ -183,7 +183,16 @@ class Core:
             "ql_host_ctrl_set_integrators": (None, [C.c_void_p, _FP]),
             "ql_host_fw_init": (
                 None,
-                [C.c_void_p, C.POINTER(Params), C.c_int, C.c_uint32, C.c_float, C.c_float],
+                [
+                    C.c_void_p,
+                    C.POINTER(Params),
+                    C.c_int,
+                    C.c_uint32,
+                    C.c_float,
+                    C.c_float,
+                    C.c_uint32,
+                    C.c_float,
+                ],
             ),
             "ql_host_fw_receive": (
                 C.c_size_t,
@@ -404,13 +413,22 @@ class Firmware:
         t_boot_us: int = 0,
         telemetry_rate_hz: float = 10.0,
         heartbeat_rate_hz: float = 1.0,
+        baud: int = 19200,
+        idle_chars: float = 3.0,
     ) -> None:
         self.c = core()
         self.params = Params.from_py(params)
         self.buf = self.c.alloc(3)
         proto = {"v1": 1, "v2": 2}[protocol]
         self.c.lib.ql_host_fw_init(
-            self.buf, C.byref(self.params), proto, t_boot_us, telemetry_rate_hz, heartbeat_rate_hz
+            self.buf,
+            C.byref(self.params),
+            proto,
+            t_boot_us,
+            telemetry_rate_hz,
+            heartbeat_rate_hz,
+            baud,
+            idle_chars,
         )
         self._reply = (C.c_uint8 * 4096)()
         self._pulses = (C.c_float * MAX_ROTORS)()
