@@ -1,6 +1,7 @@
-"""Magnet capture: pull-in disturbance, momentum transfer, capture envelope and attempt.
+"""Magnet capture: the capture envelope and the capture attempt.
 
-Thesis 2.3.2 (impact model, eqs. 2.14–2.17); THESIS-NOTES §7. Vehicle 1 is the upper (chase)
+Thesis 2.3.2; THESIS-NOTES §7. The impact model (pull-in disturbance, momentum transfer,
+eqs. 2.14–2.17) is in `firmware_emu.impact` and re-exported here. Vehicle 1 is the upper (chase)
 vehicle, vehicle 2 the lower one. The coupled body a successful capture produces is built by
 `firmware_emu.coupling.couple_bodies`. Pure functions and frozen data; SI units; z up.
 """
@@ -13,7 +14,6 @@ from enum import Enum
 
 import numpy as np
 import numpy.typing as npt
-from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from firmware_emu.coupling import (
@@ -24,101 +24,9 @@ from firmware_emu.coupling import (
     CouplingAssembly,
     CouplingError,
     couple_bodies,
-    vec3,
 )
+from firmware_emu.impact import GAP_TOL_M, Disturbance, capture_disturbance, momentum_transfer
 from firmware_emu.vehicles import G, VehicleParams
-
-_GAP_TOL_M = 1e-9  # geometric rounding tolerance on the face gap [m]
-
-
-@dataclass(frozen=True)
-class Disturbance:
-    """Magnet pull-in of the lower vehicle while the upper holds station (thesis 2.3.2)."""
-
-    captured: bool  # False if the lower was separating fast enough to leave the range
-    v_d_m_s: float  # velocity the magnet adds along the upper's z_b (integration)
-    v_d_work_m_s: float  # the same from work–energy, sqrt(v0² + 2W/m2) − v0
-    impact_speed_m_s: float  # closing speed at contact (integration)
-    time_to_contact_s: float
-    v_d_inertial_m_s: tuple[float, float, float]  # thesis 2.17: R [0, 0, v_d]
-
-
-def capture_disturbance(
-    assembly: CouplingAssembly,
-    lower_mass_kg: float,
-    upper_attitude: npt.ArrayLike | None = None,
-    gap_m: float | None = None,
-    closing_speed_m_s: float = 0.0,
-) -> Disturbance:
-    """Secondary simulation ``m2 δ̈ = −F(δ)`` from ``gap_m`` (default: the range) to contact.
-
-    As the thesis assumes, the lower's thrust balances its weight and the upper holds station, so
-    the only net force on the lower is the magnet's, along the upper's z_b. ``closing_speed_m_s``
-    is the lower's speed toward the upper at the start (negative: separating). The thesis adds the
-    magnet's velocity linearly (2.16, ``V2 = v2 + v_d``); in 1-D that is exact if
-    ``v_d = v_impact − v0``. Integrated with solve_ivp (RK45, rtol 1e-10); cross-checked with
-    work–energy. ``lower_mass_kg`` should include the lower's assembly.
-    """
-    g0 = assembly.range_m if gap_m is None else gap_m
-    if 0.0 < g0 - assembly.range_m <= _GAP_TOL_M:
-        g0 = assembly.range_m  # rounding of the caller's geometry
-    if not 0.0 <= g0 <= assembly.range_m:
-        raise CouplingError(f"gap {g0} m is outside the magnet's range 0..{assembly.range_m} m")
-    m2 = lower_mass_kg
-    v0 = closing_speed_m_s
-    R = np.eye(3) if upper_attitude is None else np.asarray(upper_attitude, dtype=float)
-
-    def rhs(_t: float, y: np.ndarray) -> list[float]:
-        return [float(y[1]), -assembly.magnet_force(float(y[0])) / m2]
-
-    def contact(_t: float, y: np.ndarray) -> float:
-        return float(y[0])
-
-    def escape(_t: float, y: np.ndarray) -> float:
-        return float(y[0]) - assembly.range_m - 1e-9
-
-    contact.terminal, contact.direction = True, -1  # type: ignore[attr-defined]
-    escape.terminal, escape.direction = True, 1  # type: ignore[attr-defined]
-    sol = solve_ivp(
-        rhs,
-        (0.0, 30.0),
-        [g0, -v0],
-        events=(contact, escape),
-        rtol=1e-10,
-        atol=1e-12,
-        max_step=1e-3,
-    )
-    if len(sol.t_events[0]) == 0:
-        return Disturbance(False, 0.0, 0.0, 0.0, math.inf, (0.0, 0.0, 0.0))
-    v_imp = float(-sol.y_events[0][0][1])
-    # work–energy: ½ m2 v_imp² = ½ m2 v0² + ∫₀^δ F (holds for a separating start too, if captured)
-    v_imp_work = math.sqrt(v0 * v0 + 2.0 * assembly.magnet_work(g0) / m2)
-    v_d = v_imp - v0
-    return Disturbance(
-        captured=True,
-        v_d_m_s=v_d,
-        v_d_work_m_s=v_imp_work - v0,
-        impact_speed_m_s=v_imp,
-        time_to_contact_s=float(sol.t_events[0][0]),
-        v_d_inertial_m_s=vec3(R @ np.array([0.0, 0.0, v_d])),
-    )
-
-
-def momentum_transfer(
-    m1: float, V1: npt.ArrayLike, m2: float, v2: npt.ArrayLike, v_d_inertial: npt.ArrayLike
-) -> np.ndarray:
-    """Thesis 2.15–2.16: ``m1 V1 + m2 (v2 + v_d) = (m1 + m2) V3`` → V3 [m/s], inertial.
-
-    Use group masses (vehicle + assembly) so the coupled body's mass is m1 + m2. Momentum is not
-    strictly conserved under the thesis's assumption that the upper holds station while pulled
-    (its thrust supplies the impulse); the formula is the thesis's and is kept as such.
-    """
-    V1a, v2a, vda = (np.asarray(x, dtype=float) for x in (V1, v2, v_d_inertial))
-    return (m1 * V1a + m2 * (v2a + vda)) / (m1 + m2)
-
-
-# ---------------------------------------------------------------------------
-# Capture envelope and capture attempt
 
 
 @dataclass(frozen=True)
@@ -290,7 +198,7 @@ def attempt_capture(
             **metrics,
         )
 
-    if gap > env.range_m + _GAP_TOL_M:
+    if gap > env.range_m + GAP_TOL_M:
         return fail(
             CaptureFailure.OUT_OF_RANGE, f"gap {gap * 1e3:.1f} mm > {env.range_m * 1e3:.0f} mm"
         )
@@ -343,3 +251,16 @@ def attempt_capture(
         coupled=body,
         **metrics,
     )
+
+
+__all__ = [
+    "CaptureEnvelope",
+    "CaptureFailure",
+    "CaptureResult",
+    "Disturbance",
+    "RigidState",
+    "attempt_capture",
+    "capture_disturbance",
+    "capture_envelope",
+    "momentum_transfer",
+]

@@ -23,6 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
+from firmware_emu.rotations import rot_z, skew, vec3
 from firmware_emu.vehicles import G, Rotor, VehicleParams
 
 INCH_M = 0.0254
@@ -33,7 +34,7 @@ HORC_HEIGHT_M = 0.11  # HORC quad height, thesis table 4.3 (0.26 × 0.26 × 0.11
 # mid-height, 0.11 m would put the upper's battery on the lower's props; 0.15 m leaves 40 mm for
 # the two magnet stand-offs on the #8-32 rods (thesis 2.3.1, adjustable) and puts the lower disks
 # 0.15 m = 2.4 rotor radii below the upper ones, where the slipstream is 96 % contracted
-# (aero.slipstream), the thesis's assumption that the lower works in the vena contracta.
+# (wake.slipstream), the thesis's assumption that the lower works in the vena contracta.
 DEFAULT_LINKAGE_OFFSET_M = 0.15
 
 
@@ -95,49 +96,8 @@ DEFAULT_ASSEMBLY = CouplingAssembly()
 # The coupled rigid body
 
 
-def rot_z(yaw_rad: float) -> np.ndarray:
-    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
-    """Body→inertial rotation of Z-Y-X Euler angles (thesis 2.1)."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
-    return np.array(
-        [
-            [ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
-            [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
-            [-st, sf * ct, cf * ct],
-        ]
-    )
-
-
-def euler_zyx(R: npt.ArrayLike) -> tuple[float, float, float]:
-    """Z-Y-X Euler angles (φ, θ, ψ) of a rotation matrix, θ in [−π/2, π/2] [rad]."""
-    m = np.asarray(R, dtype=float)
-    theta = -math.asin(max(-1.0, min(1.0, float(m[2, 0]))))
-    return (
-        math.atan2(float(m[2, 1]), float(m[2, 2])),
-        theta,
-        math.atan2(float(m[1, 0]), float(m[0, 0])),
-    )
-
-
-def skew(v: npt.ArrayLike) -> np.ndarray:
-    """[v×] of thesis 2.10."""
-    x, y, z = np.asarray(v, dtype=float)
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
 def _parallel_axis(m: float, d: np.ndarray) -> np.ndarray:
     return m * (float(d @ d) * np.eye(3) - np.outer(d, d))
-
-
-def vec3(a: npt.ArrayLike) -> tuple[float, float, float]:
-    x, y, z = (float(c) for c in np.asarray(a, dtype=float))
-    return (x, y, z)
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from firmware_emu.aero import wake_thrust_factors
 from firmware_emu.coupling import couple_bodies
 from firmware_emu.scenarios.base import CouplingSpec
 from firmware_emu.vehicles import G, VehicleParams
+from firmware_emu.wake import wake_thrust_factors
 from firmware_emu.world_coupling import CouplingConfig
 from groundstation.control.downwash import DownwashMap
 from groundstation.control.joint import JointParams

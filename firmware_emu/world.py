@@ -45,7 +45,7 @@ class WorldConfig:
     ll_rate_hz: float = 200.0  # autopilot loop [Hz]
     plant_rate_hz: float = 1000.0  # RK4 step rate [Hz]
     ground_z: float | None = 0.0  # flat ground [m]; None for free space
-    wake: bool = False  # lower vehicles lose thrust in upper ones' slipstreams (aero.py)
+    wake: bool = False  # lower vehicles lose thrust in upper ones' slipstreams (wake.py)
     wake_rate_hz: float = 50.0  # wake factors refresh rate [Hz] (slipstream transit ≈ 10 ms)
 
     @property

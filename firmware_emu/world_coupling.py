@@ -19,9 +19,9 @@ Model, in the order the world applies it (pure functions of the plants' states):
   combined CG, the upper's attitude and body rates, V3; rotor speeds carried over). Failure: the
   faces bounce with the envelope's restitution along the upper's z_b (momentum conserving) and
   the magnets keep pulling; a later contact is a new attempt.
-* **Wake.** A lower vehicle's rotors under an upper one get `aero.wake_thrust_factors`, from the
+* **Wake.** A lower vehicle's rotors under an upper one get `wake.wake_thrust_factors`, from the
   upper rotors' current thrusts and the hub positions expressed in the lower's body frame,
-  blended toward their mean as the upper's jets merge farther below (`aero.merge_wake_factors`);
+  blended toward their mean as the upper's jets merge farther below (`wake.merge_wake_factors`);
   after coupling (active lower) from the coupled body's rotor geometry. Refreshed at
   ``wake_rate_hz``.
 """
@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from firmware_emu.aero import merge_wake_factors, wake_thrust_factors
 from firmware_emu.capture import CaptureResult, RigidState, attempt_capture
 from firmware_emu.coupling import (
     DEFAULT_ASSEMBLY,
@@ -41,11 +40,11 @@ from firmware_emu.coupling import (
     HORC_HEIGHT_M,
     CoupledBody,
     CouplingAssembly,
-    euler_zyx,
-    rotation_zyx,
 )
 from firmware_emu.dynamics import N_RIGID, Plant
+from firmware_emu.rotations import euler_zyx, rotation_zyx
 from firmware_emu.vehicles import VehicleParams
+from firmware_emu.wake import merge_wake_factors, wake_thrust_factors
 
 
 @dataclass(frozen=True)
@@ -136,6 +135,7 @@ class CoupledPair:
     body: CoupledBody
     plant: Plant
     t_coupled: float
+    state0: np.ndarray  # the coupled state the capture started (CG, V3, upper's attitude)
     _cache_t: float = field(default=math.nan, repr=False)
     _cache: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
@@ -191,7 +191,7 @@ def couple(
     gz = None if ground_z is None else ground_z - body.lower.cg_offset_m[2]
     plant = Plant(body.params, y0, dt=plant_dt, ground_z=gz)
     plant.t = t
-    return CoupledPair(cfg, body, plant, t)
+    return CoupledPair(cfg, body, plant, t, y0.copy())
 
 
 def bounce(cfg: CouplingConfig, pu: Plant, pl: Plant, gap: float) -> None:

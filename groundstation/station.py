@@ -13,79 +13,32 @@ here reads a clock or a port. The real-time runtime and the lockstep simulator c
 
 from __future__ import annotations
 
-import enum
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 
-from groundstation.control.downwash import DownwashMap
 from groundstation.control.frames import wrap_angle, yaw_body_to_imu
 from groundstation.control.highlevel import HighLevelController, HLOutput, HLParams
 from groundstation.control.intercept import Docking, InterceptParams
-from groundstation.control.joint import JointOutput, JointParams, joint_outputs
+from groundstation.control.joint import JointOutput, JointParams, brake_setpoint, joint_outputs
 from groundstation.control.schedule import GainSchedule, Scheduler
-from groundstation.control.trim import Trim, TrimParams
-from groundstation.estimation import AlphaBetaFilter, AlphaBetaParams
+from groundstation.control.trim import Trim
+from groundstation.estimation import AlphaBetaFilter
 from groundstation.mocap import MocapFrame
 from groundstation.protocol.messages import Command, CommandKind, Setpoint
+from groundstation.station_types import (
+    BRAKE_MAX_M,
+    Mode,
+    StationConfig,
+    StationError,
+    StationTick,
+    Track,
+    finite3,
+)
 
-BRAKE_MAX_M = 0.4  # farthest braking set point at coupling [m] (0.4 m/s target, kd/kp 1.5)
-
-
-class StationError(ValueError):
-    """A refused operator request; the message says what to change."""
-
-
-class Mode(enum.Enum):
-    IDLE = "idle"  # level, motors at idle pulse: the state in which the vehicle can be armed
-    HOLD = "hold"  # hold the position where the mode was entered
-    GOTO = "goto"  # fly to the operator's set point (optionally moving at a set velocity)
-    LAND = "land"  # descend at a fixed rate to the ground, then idle
-    INTERCEPT = "intercept"  # chase another vehicle and dock on it from above (3.25)
-    COUPLED = "coupled"  # part of a coupled stack, flown by the joint controller
-
-
-@dataclass(frozen=True)
-class StationConfig:
-    idle_pulse_us: float = 1100.0  # pulse sent in IDLE [µs]
-    land_speed_m_s: float = 0.4  # descent rate of the landing reference [m/s]
-    landed_height_m: float = 0.04  # below this (and slow) a landing is done [m]
-    filter: AlphaBetaParams = field(default_factory=AlphaBetaParams)
-    trim: TrimParams | None = None  # integral trim; None: the thesis's PD only
-    downwash: DownwashMap | None = None  # thrust feed-forward under other vehicles; None: off
-
-
-@dataclass(frozen=True)
-class Track:
-    """What the station knows of one vehicle this tick (estimates, inertial, SI)."""
-
-    t: float
-    pos: np.ndarray
-    vel: np.ndarray
-    yaw: float
-
-
-@dataclass(frozen=True)
-class StationTick:
-    """What one tick decided, for the link and for the log."""
-
-    t: float
-    mode: Mode
-    setpoint: Setpoint
-    hl: HLOutput | None  # None in IDLE
-    pos_est: tuple[float, float, float]
-    vel_est: tuple[float, float, float]
-    events: tuple[str, ...] = ()
-    commands: tuple[Command, ...] = ()  # to send before the setpoint (e.g. KILL)
-
-
-def _finite3(v: tuple[float, float, float] | np.ndarray, name: str) -> np.ndarray:
-    a = np.asarray(v, dtype=float).reshape(-1)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise StationError(f"{name} must be three finite numbers, got {v!r}")
-    return a
+__all__ = ["Mode", "StationConfig", "StationError", "StationTick", "Track", "VehicleStation"]
 
 
 class VehicleStation:
@@ -115,6 +68,7 @@ class VehicleStation:
         self._commands: list[Command] = []
         self._land_z: float | None = None
         self._land_t = 0.0
+        self._joint_landing = False
         self._last_yaw = 0.0
         self._t_ref: float | None = None
         self._sat = False
@@ -128,8 +82,8 @@ class VehicleStation:
         t_ref: float | None = None,
     ) -> None:
         """Fly to ``position``; with ``velocity`` [m/s] the set point moves from it from t_ref."""
-        pos = _finite3(position, "position")
-        vel = np.zeros(3) if velocity is None else _finite3(velocity, "velocity")
+        pos = finite3(position, "position")
+        vel = np.zeros(3) if velocity is None else finite3(velocity, "velocity")
         if not math.isfinite(yaw):
             raise StationError(f"yaw must be finite, got {yaw!r}")
         if pos[2] < 0.0:
@@ -142,7 +96,7 @@ class VehicleStation:
         why = f"goto ({pos[0]:.2f}, {pos[1]:.2f}, {pos[2]:.2f}) m{moving}"
         if self.mode is Mode.COUPLED:
             self._pending.append(f"{self.name}: joint {why}")
-            self._land_z = None
+            self._land_z, self._joint_landing = None, False
             return
         self._set_mode(Mode.GOTO, why)
 
@@ -155,7 +109,7 @@ class VehicleStation:
         self._land_z = None
         if self.mode is Mode.COUPLED:
             self._pending.append(f"{self.name}: joint land")
-            self._land_t = -math.inf  # marks a joint landing
+            self._joint_landing = True
             return
         self._set_mode(Mode.LAND, "land")
 
@@ -196,13 +150,7 @@ class VehicleStation:
         if self.trim is not None:
             self.trim.reset()
         g = schedule.stages[0].gains if schedule is not None else self.hl_params.gains
-        ratio = np.divide(g.kd, g.kp, out=np.zeros(3), where=np.asarray(g.kp) > 0.0)
-        ratio[2] = 0.0  # vertically: hold the height (a descending stack must not sink on)
-        ahead = self.filter.vel * ratio
-        n = float(np.linalg.norm(ahead))
-        if n > BRAKE_MAX_M:  # the velocity estimate right after the impact can be inflated
-            ahead *= BRAKE_MAX_M / n
-        self.pos_sp = self.filter.pos + ahead
+        self.pos_sp = brake_setpoint(self.filter.pos, self.filter.vel, g, BRAKE_MAX_M)
         self.vel_sp, self._t_ref = np.zeros(3), None
         self.yaw_sp = self._last_yaw
         role = "upper" if upper else ("lower, active" if joint.lower_active else "lower, passive")
@@ -325,15 +273,9 @@ class VehicleStation:
     ) -> tuple[np.ndarray, np.ndarray, float]:
         assert self.target is not None and self.docking is not None
         tgt = peers[self.target]
-        p = self.docking.params
-        tpos, tvel = tgt.pos, tgt.vel
-        aim_now = tpos + np.array([*p.aim_lateral_m, p.linkage_offset_m + self.docking.h])
-        err = aim_now - pos
-        offset, rate, events = self.docking.aim(
-            t, float(np.linalg.norm(err)), float(np.hypot(err[0], err[1]))
-        )
+        ref_pos, ref_vel, yaw, events = self.docking.reference(t, pos, tgt.pos, tgt.vel, tgt.yaw)
         self._pending.extend(f"{self.name}: {e}" for e in events)
-        return tpos + offset, tvel + np.array([0.0, 0.0, rate]), tgt.yaw + p.yaw_offset_rad
+        return ref_pos, ref_vel, yaw
 
     def _coupled(self, t: float, peers: Mapping[str, Track]) -> HLOutput | None:
         joint = self.joint
@@ -342,9 +284,11 @@ class VehicleStation:
             out = self.joint_out
             return None if out is None else out.lower
         tr, lo = self.track, peers[self.target]
-        target, vel_sp = self._reference(t, tr.pos, tr.vel)
-        if self._land_t == -math.inf or self._land_z is not None:
-            target, vel_sp = self._joint_land(t, tr.pos, tr.vel, joint.linkage_offset_m)
+        if self._joint_landing:
+            floor = joint.linkage_offset_m
+            target, vel_sp = self._landing(t, tr.pos, tr.vel, floor, "stack landed")
+        else:
+            target, vel_sp = self._reference(t, tr.pos, tr.vel)
         self.reference_pos = target
         gains = self.hl_params.gains if self.scheduler is None else self.scheduler.gains
         if self.scheduler is not None:
@@ -356,10 +300,20 @@ class VehicleStation:
         )
         return self.joint_out.upper
 
-    def _joint_land(
-        self, t: float, pos: np.ndarray, vel: np.ndarray, floor: float
+    def _reference(
+        self, t: float, pos: np.ndarray, vel: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Lower the stack until the lower vehicle sits on the ground (upper at ``floor``)."""
+        if self.mode is Mode.LAND:
+            return self._landing(t, pos, vel, 0.0, "landed")
+        if self._t_ref is None or not self.vel_sp.any():
+            return self.pos_sp, self.vel_sp
+        return self.pos_sp + self.vel_sp * (t - self._t_ref), self.vel_sp
+
+    def _landing(
+        self, t: float, pos: np.ndarray, vel: np.ndarray, floor: float, done: str
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Descend at the landing rate to ``floor`` (0, or the upper's height over a landed
+        stack), then idle."""
         cfg = self.config
         if self._land_z is None:
             self._land_z, self._land_t = float(pos[2]), t
@@ -367,24 +321,5 @@ class VehicleStation:
         z_ref = max(floor, self._land_z - cfg.land_speed_m_s * (t - self._land_t))
         vz = -cfg.land_speed_m_s if z_ref > floor else 0.0
         if pos[2] < floor + cfg.landed_height_m and abs(vel[2]) < 0.2 and z_ref == floor:
-            self._set_mode(Mode.IDLE, "stack landed")
+            self._set_mode(Mode.IDLE, done)
         return np.array([self.pos_sp[0], self.pos_sp[1], z_ref]), np.array([0.0, 0.0, vz])
-
-    def _reference(
-        self, t: float, pos: np.ndarray, vel: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        if self.mode is not Mode.LAND:
-            if self._t_ref is None or not self.vel_sp.any():
-                return self.pos_sp, self.vel_sp
-            return self.pos_sp + self.vel_sp * (t - self._t_ref), self.vel_sp
-        cfg = self.config
-        if self._land_z is None:
-            self._land_z = float(pos[2])
-            self._land_t = t
-            self.pos_sp = pos.copy()
-        z_ref = max(0.0, self._land_z - cfg.land_speed_m_s * (t - self._land_t))
-        target = np.array([self.pos_sp[0], self.pos_sp[1], z_ref])
-        vz = -cfg.land_speed_m_s if z_ref > 0.0 else 0.0
-        if pos[2] < cfg.landed_height_m and abs(vel[2]) < 0.2 and z_ref == 0.0:
-            self._set_mode(Mode.IDLE, "landed")
-        return target, np.array([0.0, 0.0, vz])

@@ -8,7 +8,6 @@ import math
 import pytest
 
 from firmware_emu.aero import (
-    HORC_PROP,
     TABLE_2_2_DISK_AREA_M2,
     TABLE_2_2_RHO,
     TABLE_2_2_THRUST_PER_ROTOR_N,
@@ -17,16 +16,19 @@ from firmware_emu.aero import (
     coaxial_hover,
     coaxial_power_factor,
     disk_area,
-    disk_overlap_fraction,
-    fixed_speed_thrust_ratio,
     ideal_power_hover,
     induced_velocity_climb,
     induced_velocity_hover,
+)
+from firmware_emu.vehicles import HORC250, G
+from firmware_emu.wake import (
+    HORC_PROP,
+    disk_overlap_fraction,
+    fixed_speed_thrust_ratio,
     slipstream,
     wake_thrust_factor,
     wake_thrust_factors,
 )
-from firmware_emu.vehicles import HORC250, G
 
 KT = HORC250.k_thrust
 T_HOVER = HORC250.mass_kg * G / 4.0  # per rotor [N]

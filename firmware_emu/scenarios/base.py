@@ -95,7 +95,7 @@ class CouplingSpec:
     joint_schedule: GainSchedule  # joint-controller gains
     intercept: InterceptParams = field(default_factory=InterceptParams)
     lower_active: bool = True  # False: the lower's motors go off at capture
-    wake: bool = True  # the world's wake model (aero.py)
+    wake: bool = True  # the world's wake model (wake.py)
     downwash_ff: bool = True  # the ground station's downwash feed-forward
     trim: TrimParams | None = field(default_factory=TrimParams)  # station integral trim
     after: tuple[AfterCoupling, ...] = ()

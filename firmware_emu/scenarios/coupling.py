@@ -32,6 +32,7 @@ from groundstation.control.schedule import Advance, GainSchedule, Stage
 CALIBRATION_S = 5.0  # [s] see the module docstring
 UPPER, LOWER = "chaser", "target"
 TARGET_SPEED_M_S = 0.4  # target's set velocity [m/s] (thesis fig 3.10 scale)
+TURN_T = 7.0  # flight time of the target's 90° turn in intercept-maneuver [s]
 
 # Interception gains (3.3.3). Launch: ωn ≈ 1 rad/s, ζ ≈ 1, so a 1–2 m initial error stays
 # under the 20° tilt limit; pursuit: the foundation's tuned gains (ωn 1.4, ζ 0.6–0.85); docking:
@@ -95,29 +96,29 @@ def static_coupling() -> ScenarioSpec:
     )
 
 
-def _target_legs(turn: bool) -> tuple[Waypoint, ...]:
-    v = TARGET_SPEED_M_S
+def _target_legs(turn: bool, v: float) -> tuple[Waypoint, ...]:
     legs = [
         Waypoint(0.0, LOWER, (0.0, 0.0, 1.0)),
         Waypoint(3.0, LOWER, (0.0, 0.0, 1.0), 0.0, (v, 0, 0)),
     ]
     if turn:
-        legs.append(Waypoint(7.0, LOWER, (4.0 * v, 0.0, 1.0), 0.0, (0.0, v, 0.0)))
+        legs.append(Waypoint(TURN_T, LOWER, ((TURN_T - 3.0) * v, 0.0, 1.0), 0.0, (0.0, v, 0.0)))
     return tuple(legs)
 
 
-def intercept(turn: bool = False) -> ScenarioSpec:
+def intercept(turn: bool = False, speed_m_s: float = TARGET_SPEED_M_S) -> ScenarioSpec:
+    """The target's speed is a parameter for sweeps (`benchmarks/coupling_sweep.py`)."""
     name = "intercept-maneuver" if turn else "intercept"
     what = "turns 90° mid-pursuit" if turn else "flies straight"
     return ScenarioSpec(
         name=name,
-        description=f"chaser launched 1 s after the target ({TARGET_SPEED_M_S} m/s, {what}) "
+        description=f"chaser launched 1 s after the target ({speed_m_s} m/s, {what}) "
         "captures it; the stack flies to a new set point",
         vehicles=(
             VehicleSetup(UPPER, start=(-1.0, 0.5, 0.0)),
             VehicleSetup(LOWER, start=(0.0, 0.0, 0.0)),
         ),
-        waypoints=_target_legs(turn),
+        waypoints=_target_legs(turn, speed_m_s),
         flight_s=30.0,
         evaluate=evaluate_coupling,
         calibration_s=CALIBRATION_S,

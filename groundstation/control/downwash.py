@@ -2,7 +2,7 @@
 
 A vehicle flying under another one sits in its slipstream and, at the same rotor speed, makes
 less thrust: half as much, coaxially 0.15 m under a HORC quad, by the wake model of
-`firmware_emu.aero` (thesis 2.3.3). A PD would answer with a sag of ``g (1/η − 1)/Kp`` metres,
+`firmware_emu.wake` (thesis 2.3.3). A PD would answer with a sag of ``g (1/η − 1)/Kp`` metres,
 several metres here, so the ground station, which tracks both vehicles, divides the lower's
 collective thrust by the predicted factor η̂: it flies with an effective mass ``m/η̂``.
 

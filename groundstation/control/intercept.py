@@ -19,7 +19,7 @@ wake takes thrust off all four of the target's rotors alike (the downwash feed-f
 up), but passing over the target at 0.1–0.35 m lateral offset it covers some rotors and not
 others, a torque the target's attitude loop answers slowly (tens of degrees of tilt when passed
 over 0.4 m above). 0.8 m higher up the chaser's four slipstreams have merged into one column
-(`firmware_emu.aero.merge_wake_factors`) that loads the target's rotors alike.
+(`firmware_emu.wake.merge_wake_factors`) that loads the target's rotors alike.
 Pure: time is an argument.
 """
 
@@ -129,11 +129,22 @@ class Docking:
         ax, ay = p.aim_lateral_m
         return np.array([ax, ay, p.linkage_offset_m + self.h]), rate, events
 
-
-def heading_change_rad(v_old: ArrayLike3, v_new: ArrayLike3) -> float:
-    """Angle between two horizontal velocities [rad]; 0 if either is nearly zero."""
-    a, b = as_vec3(v_old)[:2], as_vec3(v_new)[:2]
-    na, nb = float(np.hypot(*a)), float(np.hypot(*b))
-    if na < 1e-6 or nb < 1e-6:
-        return 0.0
-    return math.acos(max(-1.0, min(1.0, float(a @ b) / (na * nb))))
+    def reference(
+        self,
+        t: float,
+        chaser_pos: ArrayLike3,
+        target_pos: ArrayLike3,
+        target_vel: ArrayLike3,
+        target_yaw: float,
+    ) -> tuple[np.ndarray, np.ndarray, float, list[str]]:
+        """The chaser's set point for (3.25) from the target's track: (position [m], velocity
+        [m/s], yaw [rad], switch messages). Position: target + aim offset; velocity: target's
+        plus the docking rate; yaw: the target's plus ``yaw_offset_rad``."""
+        p = self.params
+        tp, tv = as_vec3(target_pos, "target_pos"), as_vec3(target_vel, "target_vel")
+        aim_now = tp + np.array([*p.aim_lateral_m, p.linkage_offset_m + self.h])
+        err = aim_now - as_vec3(chaser_pos, "chaser_pos")
+        offset, rate, events = self.aim(
+            t, float(np.linalg.norm(err)), float(np.hypot(err[0], err[1]))
+        )
+        return tp + offset, tv + np.array([0.0, 0.0, rate]), target_yaw + p.yaw_offset_rad, events

@@ -72,6 +72,26 @@ def joint_outputs(
     return JointOutput(up, lo)
 
 
+def brake_setpoint(
+    pos: ArrayLike3, vel: ArrayLike3, gains: PDGains, max_ahead_m: float
+) -> np.ndarray:
+    """Horizontal set point at which the PD asks for zero acceleration, ``p + v · kd/kp``.
+
+    For a stack caught moving: the PD then brakes it smoothly rather than pulling it back to
+    where it was caught. Vertically it holds the height (a descending stack must not sink on);
+    the offset is capped at ``max_ahead_m`` (the velocity estimate just after impact is inflated).
+    """
+    p, v = np.asarray(pos, dtype=float), np.asarray(vel, dtype=float)
+    kp, kd = np.asarray(gains.kp), np.asarray(gains.kd)
+    ratio = np.divide(kd, kp, out=np.zeros(3), where=kp > 0.0)
+    ratio[2] = 0.0
+    ahead = v * ratio
+    n = float(np.linalg.norm(ahead))
+    if n > max_ahead_m:
+        ahead *= max_ahead_m / n
+    return p + ahead
+
+
 @dataclass(frozen=True)
 class DetectorParams:
     """Coupled geometry seen by motion capture: the CGs ``offset`` apart, upper on top.
