@@ -53,7 +53,9 @@ def check(r: dict[str, int], budget_pct: float) -> list[str]:
     if abs(r["delay10000"] - 10000) > 2:
         problems.append(f"timer method off: a 10000-cycle delay measured {r['delay10000']}")
     if r["crc"] != 0x29B1:
-        problems.append(f"CRC-16/CCITT-FALSE check value on the AVR is 0x{r['crc']:04X}, not 0x29B1")
+        problems.append(
+            f"CRC-16/CCITT-FALSE check value on the AVR is 0x{r['crc']:04X}, not 0x29B1"
+        )
     if not r["armed"] or r["failsafe"] != 0:
         problems.append("the harness did not measure the armed path (not armed or in failsafe)")
     if r["accepted"] < r["iters"]:
@@ -82,9 +84,9 @@ def report(r: dict[str, int]) -> str:
     lines = [
         f"firmware iteration on ATmega2560 @ {r['f_cpu'] / 1e6:.0f} MHz under simavr "
         f"({r['iters']} armed iterations; budget {b} cycles = one 200 Hz period)",
-        f"  iteration (parse, estimate, control, mix; IMU sample to ESC ticks)",
+        "  iteration (parse, estimate, control, mix; IMU sample to ESC ticks)",
         f"    max              {pct('iter_core_max')}",
-        f"  whole period incl. telemetry/heartbeat encode after the ESC write",
+        "  whole period incl. telemetry/heartbeat encode after the ESC write",
         f"    min              {pct('iter_min')}",
         f"    mean             {pct('iter_mean')}",
         f"    max              {pct('iter_max')}",

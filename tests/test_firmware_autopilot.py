@@ -19,7 +19,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "firmware" / "host"))
 
-import fwdiff  # noqa: E402
+import fwdiff
 
 SEEDS = range(40)
 
@@ -83,12 +83,12 @@ def test_a_shifted_failsafe_time_on_the_c_side_only_is_caught() -> None:
     transition that comes 10 ms early."""
     sc = fwdiff.Scenario(seed=1)
     fwdiff.run_firmware_scenario(sc)  # agrees as built
-    with pytest.raises(fwdiff.Mismatch, match="level_descend"):
+    with pytest.raises(fwdiff.MismatchError, match="level_descend"):
         fwdiff.run_firmware_scenario(sc, c_params_overrides={"failsafe_descend_after_s": 0.49})
 
 
 def test_a_perturbed_gain_on_the_c_side_only_is_caught() -> None:
-    with pytest.raises(fwdiff.Mismatch, match="pulses"):
+    with pytest.raises(fwdiff.MismatchError, match="pulses"):
         fwdiff.run_firmware_scenario(
             fwdiff.Scenario(seed=0), c_params_overrides={"rate_p_us": (19.8, 19.6, 105.1)}
         )

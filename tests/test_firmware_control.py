@@ -18,11 +18,11 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "firmware" / "host"))
 
-import qlcore  # noqa: E402
+import qlcore
 
-from firmware_emu.autopilot_control import AttitudeController  # noqa: E402
-from firmware_emu.autopilot_params import AutopilotParams, autopilot_params_for  # noqa: E402
-from firmware_emu.vehicles import HORC250, LUUKKONEN2011, Rotor, mixer_imu, x_rotors  # noqa: E402
+from firmware_emu.autopilot_control import AttitudeController
+from firmware_emu.autopilot_params import AutopilotParams, autopilot_params_for
+from firmware_emu.vehicles import HORC250, LUUKKONEN2011, Rotor, mixer_imu, x_rotors
 
 PULSE_TOL_US = 2e-3
 INTEGRATOR_TOL_US = 1e-4
@@ -32,7 +32,7 @@ def f32(a: object) -> list[float]:
     return [float(np.float32(x)) for x in np.atleast_1d(np.asarray(a, dtype=float))]
 
 
-class Divergence(AssertionError):
+class DivergenceError(AssertionError):
     pass
 
 
@@ -44,7 +44,7 @@ def run_pair(
     steps: int,
     thrust_range: tuple[float, float] = (1000.0, 2100.0),
 ) -> int:
-    """Drive both controllers with the same random inputs; raise Divergence on a difference."""
+    """Drive both controllers with the same random inputs; raise DivergenceError on a difference."""
     rng = np.random.default_rng(seed)
     n = 0
     for s in range(sequences):
@@ -60,10 +60,19 @@ def run_pair(
             integ, rate_sp, cmd, sat = cc.state()
             dp = max(abs(x - y) for x, y in zip(a, b, strict=True))
             di = max(abs(x - y) for x, y in zip(py.integrators_us, integ, strict=True))
-            if dp > PULSE_TOL_US or di > INTEGRATOR_TOL_US or py.saturated != sat:
-                raise Divergence(
+            dr = max(abs(x - y) for x, y in zip(py.rate_setpoint, rate_sp, strict=True))
+            du = max(abs(x - y) for x, y in zip(py.command_us, cmd, strict=True))
+            if (
+                dp > PULSE_TOL_US
+                or di > INTEGRATOR_TOL_US
+                or dr > 1e-5
+                or du > PULSE_TOL_US
+                or py.saturated != sat
+            ):
+                raise DivergenceError(
                     f"sequence {s} step {k}: pulses {a} vs {b} (max diff {dp:.3g} µs), "
-                    f"integrators {py.integrators_us} vs {integ}, saturated {py.saturated} vs {sat}"
+                    f"integrators {py.integrators_us} vs {integ}, saturated {py.saturated} vs {sat}, "
+                    f"rate setpoint diff {dr:.3g}, command diff {du:.3g}"
                 )
             n += 1
     return n
@@ -114,5 +123,5 @@ def test_a_perturbed_gain_on_the_c_side_only_is_caught() -> None:
     C controller is 1 % high. The differential comparison must flag it."""
     kp = HORC.rate_p_us
     perturbed = replace(HORC, rate_p_us=(kp[0] * 1.01, kp[1], kp[2]))
-    with pytest.raises(Divergence, match="sequence 0 step"):
+    with pytest.raises(DivergenceError, match="sequence 0 step"):
         run_pair(HORC, perturbed, seed=1, sequences=5, steps=50)

@@ -19,14 +19,14 @@ from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "firmware" / "host"))
 
-import fwdiff  # noqa: E402
-import qlcore  # noqa: E402
-import test_protocol_corruption as fuzz  # noqa: E402
+import fwdiff
+import qlcore
+import test_protocol_corruption as fuzz
 
-from groundstation.protocol import v1, v2  # noqa: E402
-from groundstation.protocol.crc import CRC_CHECK, crc16  # noqa: E402
-from groundstation.protocol.messages import Setpoint  # noqa: E402
-from groundstation.protocol.parser import (  # noqa: E402
+from groundstation.protocol import v1, v2
+from groundstation.protocol.crc import CRC_CHECK, crc16
+from groundstation.protocol.messages import Setpoint
+from groundstation.protocol.parser import (
     GROUND_RECEIVES,
     VEHICLE_RECEIVES,
     V2Decoder,
@@ -47,7 +47,9 @@ def _run(py: object, cc: object, streams: list[fwdiff.Stream]) -> int:
 
 
 def test_v2_uplink_streams_decode_identically_on_the_vehicle() -> None:
-    streams = _v2_streams(fuzz.uplink_messages(np.random.default_rng(101), 2 * N_STREAMS), 102, N_STREAMS)
+    streams = _v2_streams(
+        fuzz.uplink_messages(np.random.default_rng(101), 2 * N_STREAMS), 102, N_STREAMS
+    )
     py, cc = vehicle_decoder(), qlcore.V2Decoder(VEHICLE_RECEIVES)
     msgs = _run(py, cc, streams)
     assert len(streams) >= 10_000
@@ -57,7 +59,9 @@ def test_v2_uplink_streams_decode_identically_on_the_vehicle() -> None:
 
 
 def test_v2_downlink_streams_decode_identically_on_the_ground() -> None:
-    streams = _v2_streams(fuzz.downlink_messages(np.random.default_rng(201), 2 * N_STREAMS), 202, N_STREAMS)
+    streams = _v2_streams(
+        fuzz.downlink_messages(np.random.default_rng(201), 2 * N_STREAMS), 202, N_STREAMS
+    )
     py, cc = ground_decoder(), qlcore.V2Decoder(GROUND_RECEIVES)
     assert _run(py, cc, streams) >= N_STREAMS
     assert len(streams) >= 10_000
@@ -91,7 +95,9 @@ def test_sync_rich_byte_soup_decodes_identically() -> None:
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.lists(st.binary(max_size=80), min_size=1, max_size=6), st.lists(st.booleans(), max_size=6))
+@given(
+    st.lists(st.binary(max_size=80), min_size=1, max_size=6), st.lists(st.booleans(), max_size=6)
+)
 def test_arbitrary_bytes_decode_identically(chunks: list[bytes], idle: list[bool]) -> None:
     flags = [i < len(idle) and idle[i] for i in range(len(chunks))]
     fwdiff.compare_parsers(V2Decoder(), qlcore.V2Decoder(), fwdiff.Stream(chunks, flags))
@@ -106,7 +112,7 @@ def test_a_byte_flipped_in_the_c_sides_stream_only_is_caught() -> None:
     stream = fwdiff.Stream([b"".join(frames[:10]), b"".join(frames[10:20])], [False, True])
     fwdiff.compare_parsers(vehicle_decoder(), qlcore.V2Decoder(VEHICLE_RECEIVES), stream)  # agrees
     flipped = stream.with_flipped_byte(1, len(frames[10]) + 5)  # inside frame 11's payload
-    with pytest.raises(fwdiff.Mismatch, match="chunk 1"):
+    with pytest.raises(fwdiff.MismatchError, match="chunk 1"):
         fwdiff.compare_parsers(
             vehicle_decoder(), qlcore.V2Decoder(VEHICLE_RECEIVES), stream, c_stream=flipped
         )
@@ -115,10 +121,8 @@ def test_a_byte_flipped_in_the_c_sides_stream_only_is_caught() -> None:
 def test_a_stricter_accept_set_on_one_side_is_caught() -> None:
     frames, _ = fuzz.v2_frames(fuzz.uplink_messages(np.random.default_rng(602), 200))
     stream = fwdiff.Stream([b"".join(frames)], [True])
-    with pytest.raises(fwdiff.Mismatch):
-        fwdiff.compare_parsers(
-            vehicle_decoder(), qlcore.V2Decoder([v2.MsgId.SETPOINT]), stream
-        )
+    with pytest.raises(fwdiff.MismatchError):
+        fwdiff.compare_parsers(vehicle_decoder(), qlcore.V2Decoder([v2.MsgId.SETPOINT]), stream)
 
 
 # ----------------------------------------------------------------------------- encoding
@@ -132,14 +136,14 @@ def test_crc_matches_the_catalogue_value_and_python() -> None:
 
 
 def test_setpoint_frames_encode_to_the_same_bytes() -> None:
-    import ctypes as C
+    import ctypes as ct
 
     lib = qlcore.core().lib
-    out = (C.c_uint8 * 64)()
+    out = (ct.c_uint8 * 64)()
     for sp in fuzz.setpoints(np.random.default_rng(8), 500, 90.0):
         ref = v2.encode(sp)
         _, seq, payload = v2.encode_payload(sp)
-        fields = (C.c_int16 * 5)(*[int(x) for x in v2._SETPOINT.unpack(payload)])
+        fields = (ct.c_int16 * 5)(*[int(x) for x in v2._SETPOINT.unpack(payload)])
         n = lib.ql_host_v2_encode_setpoint(fields, seq, out)
         assert bytes(out[:n]) == ref
     assert isinstance(sp, Setpoint)

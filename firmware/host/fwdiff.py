@@ -3,20 +3,21 @@
 Parser streams are built with the protocol fuzzers' own generators and corruptions
 (tests/test_protocol_corruption.py: message makers, `corrupt`, the event layout of its `run`),
 then cut into random chunks with idle gaps; `compare_parsers` feeds one stream to both
-decoders and raises `Mismatch` at the first chunk where the decoded messages, the counters or
+decoders and raises `MismatchError` at the first chunk where the decoded messages, the counters or
 the pending byte counts differ.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 
-class Mismatch(AssertionError):
+class MismatchError(AssertionError):
     """The C core and the Python reference disagree; the message says where and how."""
 
 
@@ -41,7 +42,7 @@ def _chunked(data: bytes, rng: np.random.Generator, max_chunks: int = 4) -> list
         return [data]
     cuts = sorted(int(c) for c in rng.integers(0, len(data) + 1, k - 1))
     edges = [0, *cuts, len(data)]
-    return [data[a:b] for a, b in zip(edges[:-1], edges[1:], strict=True)]
+    return [data[a:b] for a, b in itertools.pairwise(edges)]
 
 
 def fuzz_streams(
@@ -107,7 +108,7 @@ def _counters(c: object) -> tuple[int, ...]:
 
 def compare_parsers(py: object, cc: object, stream: Stream, c_stream: Stream | None = None) -> int:
     """Feed ``stream`` to the Python decoder ``py`` and ``c_stream`` (default: the same) to the
-    C decoder ``cc``; raise Mismatch at the first difference. Returns the messages compared."""
+    C decoder ``cc``; raise MismatchError at the first difference. Returns the messages compared."""
     cs = stream if c_stream is None else c_stream
     n = 0
     for i, (a, b) in enumerate(zip(stream.chunks, cs.chunks, strict=True)):
@@ -121,7 +122,7 @@ def compare_parsers(py: object, cc: object, stream: Stream, c_stream: Stream | N
         cp, ccn = _counters(py.counters), _counters(cc.counters)  # type: ignore[attr-defined]
         pp, pc = py.pending, cc.pending  # type: ignore[attr-defined]
         if got_py != got_c or cp != ccn or pp != pc:
-            raise Mismatch(
+            raise MismatchError(
                 f"chunk {i} ({a.hex()}):\n  python: {got_py} pending {pp} {py.counters}\n"  # type: ignore[attr-defined]
                 f"  C:      {got_c} pending {pc} {cc.counters}"  # type: ignore[attr-defined]
             )
@@ -190,7 +191,9 @@ def _ground_script(sc: Scenario, rng: np.random.Generator, boot_us: int, end_us:
         ang = rng.uniform(-1, 1, 4) * np.radians([tilt_deg, tilt_deg, 180, 180])
         if rng.random() < 0.02:
             thrust = float(rng.choice([800.0, 2300.0]))  # valid on the wire, not for the autopilot
-        out.append((t, Setpoint(float(ang[0]), float(ang[1]), float(ang[2]), thrust, float(ang[3]), seq)))
+        out.append(
+            (t, Setpoint(float(ang[0]), float(ang[1]), float(ang[2]), thrust, float(ang[3]), seq))
+        )
         seq = (seq + 1) & 0xFF
 
     def cmd(t: int, kind: int) -> None:
@@ -202,7 +205,9 @@ def _ground_script(sc: Scenario, rng: np.random.Generator, boot_us: int, end_us:
     next_hb = t
     while t < end_us:
         # idle phase: low thrust, maybe a premature or refused ARM
-        t_idle_end = max(t + int(rng.integers(150_000, 400_000)), cal_end if rng.random() < 0.8 else t)
+        t_idle_end = max(
+            t + int(rng.integers(150_000, 400_000)), cal_end if rng.random() < 0.8 else t
+        )
         while t < t_idle_end:
             sp(t, float(rng.uniform(1000, 1140)) if rng.random() < 0.9 else 1300.0, 5.0)
             if rng.random() < 0.05:
@@ -235,7 +240,7 @@ def _ground_script(sc: Scenario, rng: np.random.Generator, boot_us: int, end_us:
 
 def run_firmware_scenario(sc: Scenario, c_params_overrides: dict | None = None) -> Report:
     """Fly one scenario through the twin (Firmware + Autopilot) and the C core in lockstep;
-    raise Mismatch at the first tick where they disagree."""
+    raise MismatchError at the first tick where they disagree."""
     import qlcore
 
     from firmware_emu.autopilot import Autopilot
@@ -278,7 +283,7 @@ def run_firmware_scenario(sc: Scenario, c_params_overrides: dict | None = None) 
             msg = script[si][1]
             si += 1
             if sc.protocol == "v2":
-                frame = bytearray(v2.encode(msg))  # type: ignore[arg-type]
+                frame = bytearray(v2.encode(msg))
             elif isinstance(msg, Setpoint):
                 frame = bytearray(v1.encode_setpoint(msg))
             else:
@@ -298,14 +303,14 @@ def run_firmware_scenario(sc: Scenario, c_params_overrides: dict | None = None) 
         r_py = py.receive(t_rx / 1e6, data)
         r_c = cc.receive(t_rx, data)
         if r_py != r_c:
-            raise Mismatch(f"tick {k} t={t_rx} µs: acks {r_py.hex()} vs {r_c.hex()}")
+            raise MismatchError(f"tick {k} t={t_rx} µs: acks {r_py.hex()} vs {r_c.hex()}")
         rep.acks += len(r_py) // (v2.OVERHEAD + v2.PAYLOAD_LEN[v2.MsgId.ACK])
         for t_cmd, cmd in direct:
             a_py = py_ap.handle_command(t_cmd / 1e6, cmd)  # type: ignore[arg-type]
             a_c = cc.handle_command(t_cmd, int(cmd.kind))  # type: ignore[attr-defined]
             code = int(v2.ack_reason_code(a_py))
             if (int(a_py.kind), a_py.accepted, code) != a_c:
-                raise Mismatch(f"tick {k}: direct command {cmd}: {a_py} vs {a_c}")
+                raise MismatchError(f"tick {k}: direct command {cmd}: {a_py} vs {a_c}")
         direct.clear()
         # ---- outgoing: telemetry 10 Hz, heartbeat 1 Hz
         o_py, o_c = py.outgoing(t / 1e6), cc.outgoing(t)
@@ -325,8 +330,9 @@ def run_firmware_scenario(sc: Scenario, c_params_overrides: dict | None = None) 
             imu[0] = float(np.float32(imu[0] + rng.choice([-2 * np.pi, 2 * np.pi])))
         trig = None
         if sc.trig:
+            pairs = ((0, np.sin), (0, np.cos), (1, np.sin), (1, np.cos))
             with np.errstate(invalid="ignore"):
-                trig = [float(np.float32(f(imu[i]))) for i, f in ((0, np.sin), (0, np.cos), (1, np.sin), (1, np.cos))]  # fmt: skip
+                trig = [float(np.float32(f(imu[i]))) for i, f in pairs]
         p_py = py_ap.step(t / 1e6, ImuSample(t / 1e6, *imu))
         p_c = cc.step(t, imu, trig)
         _compare_state(k, t, py_ap, cc, p_py, p_c, rep)
@@ -342,7 +348,9 @@ def run_firmware_scenario(sc: Scenario, c_params_overrides: dict | None = None) 
     return rep
 
 
-def _compare_state(k: int, t: int, py_ap: object, cc: object, p_py: tuple, p_c: tuple, rep: Report) -> None:
+def _compare_state(
+    k: int, t: int, py_ap: object, cc: object, p_py: tuple, p_c: tuple, rep: Report
+) -> None:
     s = py_ap.status(t / 1e6)  # type: ignore[attr-defined]
     c = cc.status(t)  # type: ignore[attr-defined]
     where = f"tick {k} t={t} µs"
@@ -351,17 +359,22 @@ def _compare_state(k: int, t: int, py_ap: object, cc: object, p_py: tuple, p_c: 
     modes = {"calibrating": 0, "disarmed": 1, "armed": 2}
     stages = {"none": 0, "level_descend": 1, "motors_off": 2}
     disc_c = (
-        [k for k, v in modes.items() if v == c.mode][0],
-        [k for k, v in stages.items() if v == c.failsafe][0],
+        next(k for k, v in modes.items() if v == c.mode),
+        next(k for k, v in stages.items() if v == c.failsafe),
         c.led_on, c.armed, c.setpoints_accepted, c.setpoints_rejected, c.unknown_messages,
         c.loop_count, c.last_seq if c.has_seq else None,
     )  # fmt: skip
     if disc_py != disc_c:
-        raise Mismatch(f"{where}: state {disc_py} vs {disc_c}")
+        raise MismatchError(f"{where}: state {disc_py} vs {disc_c}")
     if s.last_seq_t is not None and round(s.last_seq_t * 1e6) != c.last_seq_t_us:
-        raise Mismatch(f"{where}: last setpoint time {s.last_seq_t} vs {c.last_seq_t_us} µs")
-    if abs(s.calibration_remaining_s - c.calibration_remaining_s) > 2e-6 + 2e-7 * s.calibration_remaining_s:
-        raise Mismatch(f"{where}: calibration left {s.calibration_remaining_s} vs {c.calibration_remaining_s}")
+        raise MismatchError(f"{where}: last setpoint time {s.last_seq_t} vs {c.last_seq_t_us} µs")
+    if (
+        abs(s.calibration_remaining_s - c.calibration_remaining_s)
+        > 2e-6 + 2e-7 * s.calibration_remaining_s
+    ):
+        raise MismatchError(
+            f"{where}: calibration left {s.calibration_remaining_s} vs {c.calibration_remaining_s}"
+        )
     dp = max(abs(a - b) for a, b in zip(p_py, p_c, strict=True))
     da = max(_wrap_diff(a, b) for a, b in zip(s.attitude, c.attitude, strict=True))
     dr = max(abs(a - b) for a, b in zip(s.rates, c.rates, strict=True))
@@ -369,7 +382,7 @@ def _compare_state(k: int, t: int, py_ap: object, cc: object, p_py: tuple, p_c: 
     rep.max_pulse_diff_us = max(rep.max_pulse_diff_us, dp)
     rep.max_angle_diff_rad = max(rep.max_angle_diff_rad, da)
     if dp > PULSE_TOL_US or da > ANGLE_TOL_RAD or dr > RATE_TOL or di > INTEGRATOR_TOL_US:
-        raise Mismatch(
+        raise MismatchError(
             f"{where} ({s.mode.name}, {s.failsafe_stage.name}): pulses {p_py} vs {p_c}; attitude "
             f"{s.attitude} vs {tuple(c.attitude)}; rates {s.rates} vs {tuple(c.rates)}; "
             f"integrators {s.integrators_us} vs {tuple(c.integrators_us)}"
@@ -381,12 +394,12 @@ def _compare_outgoing(k: int, t: int, m_py: list, m_c: list, rep: Report) -> Non
 
     where = f"tick {k} t={t} µs"
     if [type(m) for m in m_py] != [type(m) for m in m_c]:
-        raise Mismatch(f"{where}: outgoing {m_py} vs {m_c}")
+        raise MismatchError(f"{where}: outgoing {m_py} vs {m_c}")
     for a, b in zip(m_py, m_c, strict=True):
         if isinstance(a, Heartbeat):
             rep.heartbeats += 1
             if a != b:
-                raise Mismatch(f"{where}: heartbeat {a} vs {b}")
+                raise MismatchError(f"{where}: heartbeat {a} vs {b}")
             continue
         assert isinstance(a, Telemetry) and isinstance(b, Telemetry)
         rep.telemetry += 1
@@ -394,14 +407,18 @@ def _compare_outgoing(k: int, t: int, m_py: list, m_c: list, rep: Report) -> Non
                  "bytes_skipped", "last_seq", "last_seq_t", "seq")  # fmt: skip
         for f in exact:
             if getattr(a, f) != getattr(b, f):
-                raise Mismatch(f"{where}: telemetry {f} {getattr(a, f)} vs {getattr(b, f)}\n{a}\n{b}")
+                raise MismatchError(
+                    f"{where}: telemetry {f} {getattr(a, f)} vs {getattr(b, f)}\n{a}\n{b}"
+                )
         one = np.radians(0.01) + 1e-9  # one count of 0.01°
         ok = (
             abs(a.calibration_remaining_s - b.calibration_remaining_s) <= 0.01 + 1e-9
             and all(_wrap_diff(x, y) <= one for x, y in zip(a.attitude, b.attitude, strict=True))
-            and all(abs(x - y) <= np.radians(0.1) + 1e-9 for x, y in zip(a.rates, b.rates, strict=True))
+            and all(
+                abs(x - y) <= np.radians(0.1) + 1e-9 for x, y in zip(a.rates, b.rates, strict=True)
+            )
             and all(abs(x - y) <= 0.1 + 1e-9 for x, y in zip(a.pulses_us, b.pulses_us, strict=True))
             and abs(a.loop_rate_hz - b.loop_rate_hz) <= 0.1 + 1e-9
         )
         if not ok:
-            raise Mismatch(f"{where}: telemetry values beyond one count\n{a}\n{b}")
+            raise MismatchError(f"{where}: telemetry values beyond one count\n{a}\n{b}")

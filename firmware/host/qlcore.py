@@ -15,7 +15,7 @@ can feed both the same inputs:
 
 from __future__ import annotations
 
-import ctypes as C
+import ctypes as ct
 import fcntl
 import os
 import subprocess
@@ -42,9 +42,9 @@ from groundstation.protocol.scaling import angle_from_counts
 FIRMWARE = Path(__file__).resolve().parent.parent
 LIB = FIRMWARE / "build" / "host" / "libquadlink_core.so"
 
-_FP = C.POINTER(C.c_float)
-_U8P = C.POINTER(C.c_uint8)
-_I32P = C.POINTER(C.c_int32)
+_FP = ct.POINTER(ct.c_float)
+_U8P = ct.POINTER(ct.c_uint8)
+_I32P = ct.POINTER(ct.c_int32)
 
 
 def build() -> Path:
@@ -61,9 +61,9 @@ def build() -> Path:
     return LIB
 
 
-class Counters(C.Structure):
+class Counters(ct.Structure):
     _fields_ = [
-        (n, C.c_uint32)
+        (n, ct.c_uint32)
         for n in (
             "bytes_in",
             "frames_ok",
@@ -79,38 +79,38 @@ class Counters(C.Structure):
     ]
 
     def to_py(self) -> ParserCounters:
-        return ParserCounters(**{n: int(getattr(self, n)) for n, _ in self._fields_})
+        return ParserCounters(**{f[0]: int(getattr(self, f[0])) for f in self._fields_})
 
 
 MAX_ROTORS = 4
 
 
-class Params(C.Structure):
+class Params(ct.Structure):
     """core/params.h QlParams; `from_py` converts a twin AutopilotParams (to float32)."""
 
     _fields_ = [
-        ("mixer", (C.c_float * 3) * MAX_ROTORS),
-        ("n_rotors", C.c_uint8),
-        ("rate_hz", C.c_float),
-        ("angle_p", C.c_float * 3),
-        ("rate_limit_rad_s", C.c_float * 3),
-        ("rate_p_us", C.c_float * 3),
-        ("rate_i_us", C.c_float * 3),
-        ("integrator_limit_us", C.c_float * 3),
-        ("output_limit_us", C.c_float * 3),
-        ("tilt_limit_rad", C.c_float),
-        ("gyro_range_rad_s", C.c_float),
-        ("pulse_min_us", C.c_float),
-        ("pulse_max_us", C.c_float),
-        ("pulse_off_us", C.c_float),
-        ("arm_thrust_max_us", C.c_float),
-        ("setpoint_thrust_min_us", C.c_float),
-        ("setpoint_thrust_max_us", C.c_float),
-        ("calibration_delay_s", C.c_float),
-        ("calibration_window_s", C.c_float),
-        ("failsafe_descend_after_s", C.c_float),
-        ("failsafe_off_after_s", C.c_float),
-        ("descent_pulse_us", C.c_float),
+        ("mixer", (ct.c_float * 3) * MAX_ROTORS),
+        ("n_rotors", ct.c_uint8),
+        ("rate_hz", ct.c_float),
+        ("angle_p", ct.c_float * 3),
+        ("rate_limit_rad_s", ct.c_float * 3),
+        ("rate_p_us", ct.c_float * 3),
+        ("rate_i_us", ct.c_float * 3),
+        ("integrator_limit_us", ct.c_float * 3),
+        ("output_limit_us", ct.c_float * 3),
+        ("tilt_limit_rad", ct.c_float),
+        ("gyro_range_rad_s", ct.c_float),
+        ("pulse_min_us", ct.c_float),
+        ("pulse_max_us", ct.c_float),
+        ("pulse_off_us", ct.c_float),
+        ("arm_thrust_max_us", ct.c_float),
+        ("setpoint_thrust_min_us", ct.c_float),
+        ("setpoint_thrust_max_us", ct.c_float),
+        ("calibration_delay_s", ct.c_float),
+        ("calibration_window_s", ct.c_float),
+        ("failsafe_descend_after_s", ct.c_float),
+        ("failsafe_off_after_s", ct.c_float),
+        ("descent_pulse_us", ct.c_float),
     ]
 
     @classmethod
@@ -123,7 +123,8 @@ class Params(C.Structure):
             for j in range(3):
                 out.mixer[i][j] = row[j]
         out.n_rotors = len(mixer)
-        for name, _ in cls._fields_[2:]:
+        for field in cls._fields_[2:]:
+            name = field[0]
             val = getattr(p, name)
             if isinstance(val, tuple):
                 arr = getattr(out, name)
@@ -134,24 +135,24 @@ class Params(C.Structure):
         return out
 
 
-class Status(C.Structure):
+class Status(ct.Structure):
     _fields_ = [
-        ("mode", C.c_uint8),
-        ("failsafe", C.c_uint8),
-        ("led_on", C.c_bool),
-        ("armed", C.c_bool),
-        ("calibration_remaining_s", C.c_float),
-        ("attitude", C.c_float * 3),
-        ("rates", C.c_float * 3),
-        ("pulses_us", C.c_float * MAX_ROTORS),
-        ("integrators_us", C.c_float * 3),
-        ("has_seq", C.c_bool),
-        ("last_seq", C.c_uint8),
-        ("last_seq_t_us", C.c_uint32),
-        ("setpoints_accepted", C.c_uint32),
-        ("setpoints_rejected", C.c_uint32),
-        ("unknown_messages", C.c_uint32),
-        ("loop_count", C.c_uint32),
+        ("mode", ct.c_uint8),
+        ("failsafe", ct.c_uint8),
+        ("led_on", ct.c_bool),
+        ("armed", ct.c_bool),
+        ("calibration_remaining_s", ct.c_float),
+        ("attitude", ct.c_float * 3),
+        ("rates", ct.c_float * 3),
+        ("pulses_us", ct.c_float * MAX_ROTORS),
+        ("integrators_us", ct.c_float * 3),
+        ("has_seq", ct.c_bool),
+        ("last_seq", ct.c_uint8),
+        ("last_seq_t_us", ct.c_uint32),
+        ("setpoints_accepted", ct.c_uint32),
+        ("setpoints_rejected", ct.c_uint32),
+        ("unknown_messages", ct.c_uint32),
+        ("loop_count", ct.c_uint32),
     ]
 
 
@@ -159,56 +160,59 @@ class Core:
     """The loaded library with its argument types declared."""
 
     def __init__(self, path: Path | None = None) -> None:
-        lib = C.CDLL(str(path or build()))
+        lib = ct.CDLL(str(path or build()))
         self.lib = lib
         sig = {
-            "ql_host_msg_words": (C.c_int, []),
-            "ql_host_max_rotors": (C.c_int, []),
-            "ql_host_sizeof": (C.c_size_t, [C.c_int]),
-            "ql_host_v2_init": (None, [C.c_void_p, C.c_uint32]),
-            "ql_host_v2_feed": (C.c_int, [C.c_void_p, C.c_char_p, C.c_size_t, _I32P, C.c_int]),
-            "ql_host_v2_flush": (C.c_int, [C.c_void_p, _I32P, C.c_int]),
-            "ql_host_v2_counters": (None, [C.c_void_p, C.POINTER(Counters)]),
-            "ql_host_v2_pending": (C.c_int, [C.c_void_p]),
-            "ql_host_v1_init": (None, [C.c_void_p]),
-            "ql_host_v1_feed": (C.c_int, [C.c_void_p, C.c_char_p, C.c_size_t, _I32P, C.c_int]),
-            "ql_host_v1_flush": (C.c_int, [C.c_void_p, _I32P, C.c_int]),
-            "ql_host_v1_counters": (None, [C.c_void_p, C.POINTER(Counters)]),
-            "ql_host_v1_pending": (C.c_int, [C.c_void_p]),
-            "ql_host_v2_encode_setpoint": (C.c_size_t, [C.POINTER(C.c_int16), C.c_uint8, _U8P]),
-            "ql_host_crc16": (C.c_uint16, [C.c_char_p, C.c_size_t]),
-            "ql_host_ctrl_init": (None, [C.c_void_p, C.POINTER(Params)]),
-            "ql_host_ctrl_update": (None, [C.c_void_p, _FP, _FP, _FP, C.c_float, C.c_float, _FP]),
-            "ql_host_ctrl_state": (None, [C.c_void_p, _FP, _FP, _FP, C.POINTER(C.c_int)]),
-            "ql_host_ctrl_set_integrators": (None, [C.c_void_p, _FP]),
+            "ql_host_msg_words": (ct.c_int, []),
+            "ql_host_max_rotors": (ct.c_int, []),
+            "ql_host_sizeof": (ct.c_size_t, [ct.c_int]),
+            "ql_host_v2_init": (None, [ct.c_void_p, ct.c_uint32]),
+            "ql_host_v2_feed": (ct.c_int, [ct.c_void_p, ct.c_char_p, ct.c_size_t, _I32P, ct.c_int]),
+            "ql_host_v2_flush": (ct.c_int, [ct.c_void_p, _I32P, ct.c_int]),
+            "ql_host_v2_counters": (None, [ct.c_void_p, ct.POINTER(Counters)]),
+            "ql_host_v2_pending": (ct.c_int, [ct.c_void_p]),
+            "ql_host_v1_init": (None, [ct.c_void_p]),
+            "ql_host_v1_feed": (ct.c_int, [ct.c_void_p, ct.c_char_p, ct.c_size_t, _I32P, ct.c_int]),
+            "ql_host_v1_flush": (ct.c_int, [ct.c_void_p, _I32P, ct.c_int]),
+            "ql_host_v1_counters": (None, [ct.c_void_p, ct.POINTER(Counters)]),
+            "ql_host_v1_pending": (ct.c_int, [ct.c_void_p]),
+            "ql_host_v2_encode_setpoint": (ct.c_size_t, [ct.POINTER(ct.c_int16), ct.c_uint8, _U8P]),
+            "ql_host_crc16": (ct.c_uint16, [ct.c_char_p, ct.c_size_t]),
+            "ql_host_ctrl_init": (None, [ct.c_void_p, ct.POINTER(Params)]),
+            "ql_host_ctrl_update": (
+                None,
+                [ct.c_void_p, _FP, _FP, _FP, ct.c_float, ct.c_float, _FP],
+            ),
+            "ql_host_ctrl_state": (None, [ct.c_void_p, _FP, _FP, _FP, ct.POINTER(ct.c_int)]),
+            "ql_host_ctrl_set_integrators": (None, [ct.c_void_p, _FP]),
             "ql_host_fw_init": (
                 None,
                 [
-                    C.c_void_p,
-                    C.POINTER(Params),
-                    C.c_int,
-                    C.c_uint32,
-                    C.c_float,
-                    C.c_float,
-                    C.c_uint32,
-                    C.c_float,
+                    ct.c_void_p,
+                    ct.POINTER(Params),
+                    ct.c_int,
+                    ct.c_uint32,
+                    ct.c_float,
+                    ct.c_float,
+                    ct.c_uint32,
+                    ct.c_float,
                 ],
             ),
             "ql_host_fw_receive": (
-                C.c_size_t,
-                [C.c_void_p, C.c_uint32, C.c_char_p, C.c_size_t, _U8P, C.c_size_t],
+                ct.c_size_t,
+                [ct.c_void_p, ct.c_uint32, ct.c_char_p, ct.c_size_t, _U8P, ct.c_size_t],
             ),
-            "ql_host_fw_outgoing": (C.c_size_t, [C.c_void_p, C.c_uint32, _U8P]),
-            "ql_host_fw_step": (None, [C.c_void_p, C.c_uint32, _FP, C.c_int, _FP]),
-            "ql_host_fw_status": (None, [C.c_void_p, C.c_uint32, C.POINTER(Status)]),
-            "ql_host_fw_counters": (None, [C.c_void_p, C.POINTER(Counters)]),
-            "ql_host_fw_heartbeats": (C.c_uint32, [C.c_void_p]),
-            "ql_host_fw_calibration": (None, [C.c_void_p, _FP, _FP, C.POINTER(C.c_uint32)]),
-            "ql_host_ap_setpoint": (None, [C.c_void_p, C.c_uint32, _FP, C.c_int]),
-            "ql_host_ap_command": (None, [C.c_void_p, C.c_uint32, C.c_int, _U8P]),
-            "ql_host_est_init": (None, [C.c_void_p, C.c_float]),
-            "ql_host_est_update": (None, [C.c_void_p, C.POINTER(C.c_int16), C.c_float, _FP]),
-            "ql_host_est_set_integrate_yaw": (None, [C.c_void_p, C.c_int]),
+            "ql_host_fw_outgoing": (ct.c_size_t, [ct.c_void_p, ct.c_uint32, _U8P]),
+            "ql_host_fw_step": (None, [ct.c_void_p, ct.c_uint32, _FP, ct.c_int, _FP]),
+            "ql_host_fw_status": (None, [ct.c_void_p, ct.c_uint32, ct.POINTER(Status)]),
+            "ql_host_fw_counters": (None, [ct.c_void_p, ct.POINTER(Counters)]),
+            "ql_host_fw_heartbeats": (ct.c_uint32, [ct.c_void_p]),
+            "ql_host_fw_calibration": (None, [ct.c_void_p, _FP, _FP, ct.POINTER(ct.c_uint32)]),
+            "ql_host_ap_setpoint": (None, [ct.c_void_p, ct.c_uint32, _FP, ct.c_int]),
+            "ql_host_ap_command": (None, [ct.c_void_p, ct.c_uint32, ct.c_int, _U8P]),
+            "ql_host_est_init": (None, [ct.c_void_p, ct.c_float]),
+            "ql_host_est_update": (None, [ct.c_void_p, ct.POINTER(ct.c_int16), ct.c_float, _FP]),
+            "ql_host_est_set_integrate_yaw": (None, [ct.c_void_p, ct.c_int]),
         }
         for name, (res, args) in sig.items():
             fn = getattr(lib, name)
@@ -219,11 +223,13 @@ class Core:
             raise RuntimeError("qlcore.MAX_ROTORS does not match the library's QL_MAX_ROTORS")
         checks = {4: Params, 5: Status, 6: Counters}
         for k, cls in checks.items():
-            if lib.ql_host_sizeof(k) != C.sizeof(cls):
-                raise RuntimeError(f"{cls.__name__} layout differs from the C struct; update qlcore.py")
+            if lib.ql_host_sizeof(k) != ct.sizeof(cls):
+                raise RuntimeError(
+                    f"{cls.__name__} layout differs from the C struct; update qlcore.py"
+                )
 
-    def alloc(self, what: int) -> C.Array[C.c_char]:
-        return C.create_string_buffer(self.lib.ql_host_sizeof(what))
+    def alloc(self, what: int) -> ct.Array[ct.c_char]:
+        return ct.create_string_buffer(self.lib.ql_host_sizeof(what))
 
 
 _CORE: Core | None = None
@@ -237,8 +243,8 @@ def core() -> Core:
     return _CORE
 
 
-def f32(values: Sequence[float]) -> C.Array[C.c_float]:
-    return (C.c_float * len(values))(*values)
+def f32(values: Sequence[float]) -> ct.Array[ct.c_float]:
+    return (ct.c_float * len(values))(*values)
 
 
 # ----------------------------------------------------------------------------- messages
@@ -255,7 +261,12 @@ def message_from_words(w: Sequence[int], v1_units: bool = False) -> object:
                 r(f[0] // 100), r(f[1] // 100), r(f[2] // 100), float(f[3] // 10), r(f[4] // 100), 0
             )
         return Setpoint(
-            a(f[0], v2.CDEG), a(f[1], v2.CDEG), a(f[2], v2.CDEG), f[3] / v2.DUS, a(f[4], v2.CDEG), seq
+            a(f[0], v2.CDEG),
+            a(f[1], v2.CDEG),
+            a(f[2], v2.CDEG),
+            f[3] / v2.DUS,
+            a(f[4], v2.CDEG),
+            seq,
         )
     if mid == v2.MsgId.COMMAND:
         return Command(CommandKind(f[0]), seq)
@@ -298,7 +309,7 @@ class _Decoder:
         self.c = core()
         self.buf = self.c.alloc(self._kind)
         self._cap = cap
-        self._out = (C.c_int32 * (cap * self.c.msg_words))()
+        self._out = (ct.c_int32 * (cap * self.c.msg_words))()
         self._feed = getattr(self.c.lib, f"ql_host_{self._prefix}_feed")
         self._flush = getattr(self.c.lib, f"ql_host_{self._prefix}_flush")
         self._counters = getattr(self.c.lib, f"ql_host_{self._prefix}_counters")
@@ -321,7 +332,7 @@ class _Decoder:
     @property
     def counters(self) -> ParserCounters:
         c = Counters()
-        self._counters(self.buf, C.byref(c))
+        self._counters(self.buf, ct.byref(c))
         return c.to_py()
 
     @property
@@ -335,7 +346,9 @@ class V2Decoder(_Decoder):
     _prefix = "v2"
     _kind = 0
 
-    def __init__(self, accept: Sequence[int] | frozenset[int] | None = None, cap: int = 256) -> None:
+    def __init__(
+        self, accept: Sequence[int] | frozenset[int] | None = None, cap: int = 256
+    ) -> None:
         super().__init__(cap)
         ids = list(v2.MsgId) if accept is None else list(accept)
         mask = 0
@@ -364,8 +377,8 @@ class Controller:
         self.params = Params.from_py(params)  # kept alive: the C side holds a pointer
         self.buf = self.c.alloc(2)
         self.n = self.params.n_rotors
-        self.c.lib.ql_host_ctrl_init(self.buf, C.byref(self.params))
-        self._pulses = (C.c_float * MAX_ROTORS)()
+        self.c.lib.ql_host_ctrl_init(self.buf, ct.byref(self.params))
+        self._pulses = (ct.c_float * MAX_ROTORS)()
 
     def update(
         self,
@@ -381,9 +394,9 @@ class Controller:
         return tuple(self._pulses[: self.n])
 
     def state(self) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...], bool]:
-        i, r, u = (C.c_float * 3)(), (C.c_float * 3)(), (C.c_float * 3)()
-        sat = C.c_int()
-        self.c.lib.ql_host_ctrl_state(self.buf, i, r, u, C.byref(sat))
+        i, r, u = (ct.c_float * 3)(), (ct.c_float * 3)(), (ct.c_float * 3)()
+        sat = ct.c_int()
+        self.c.lib.ql_host_ctrl_state(self.buf, i, r, u, ct.byref(sat))
         return tuple(i), tuple(r), tuple(u), bool(sat.value)
 
     @property
@@ -422,7 +435,7 @@ class Firmware:
         proto = {"v1": 1, "v2": 2}[protocol]
         self.c.lib.ql_host_fw_init(
             self.buf,
-            C.byref(self.params),
+            ct.byref(self.params),
             proto,
             t_boot_us,
             telemetry_rate_hz,
@@ -430,8 +443,8 @@ class Firmware:
             baud,
             idle_chars,
         )
-        self._reply = (C.c_uint8 * 4096)()
-        self._pulses = (C.c_float * MAX_ROTORS)()
+        self._reply = (ct.c_uint8 * 4096)()
+        self._pulses = (ct.c_float * MAX_ROTORS)()
 
     def receive(self, t_us: int, data: bytes) -> bytes:
         data = bytes(data)
@@ -453,13 +466,13 @@ class Firmware:
 
     def status(self, t_us: int) -> Status:
         s = Status()
-        self.c.lib.ql_host_fw_status(self.buf, t_us, C.byref(s))
+        self.c.lib.ql_host_fw_status(self.buf, t_us, ct.byref(s))
         return s
 
     @property
     def counters(self) -> ParserCounters:
         c = Counters()
-        self.c.lib.ql_host_fw_counters(self.buf, C.byref(c))
+        self.c.lib.ql_host_fw_counters(self.buf, ct.byref(c))
         return c.to_py()
 
     @property
@@ -467,8 +480,8 @@ class Firmware:
         return int(self.c.lib.ql_host_fw_heartbeats(self.buf))
 
     def calibration(self) -> CalibrationState:
-        o, b, n = (C.c_float * 2)(), (C.c_float * 3)(), C.c_uint32()
-        self.c.lib.ql_host_fw_calibration(self.buf, o, b, C.byref(n))
+        o, b, n = (ct.c_float * 2)(), (ct.c_float * 3)(), ct.c_uint32()
+        self.c.lib.ql_host_fw_calibration(self.buf, o, b, ct.byref(n))
         return CalibrationState((o[0], o[1]), (b[0], b[1], b[2]), int(n.value))
 
     def handle_setpoint(self, t_us: int, sp: Setpoint) -> None:
@@ -476,7 +489,7 @@ class Firmware:
         self.c.lib.ql_host_ap_setpoint(self.buf, t_us, v, sp.seq & 0xFF)
 
     def handle_command(self, t_us: int, kind: int) -> tuple[int, bool, int]:
-        a = (C.c_uint8 * 3)()
+        a = (ct.c_uint8 * 3)()
         self.c.lib.ql_host_ap_command(self.buf, t_us, int(kind), a)
         return a[0], bool(a[1]), a[2]
 
@@ -488,11 +501,11 @@ class Estimator:
         self.c = core()
         self.buf = self.c.alloc(7)
         self.c.lib.ql_host_est_init(self.buf, tau_s)
-        self._out = (C.c_float * 10)()
+        self._out = (ct.c_float * 10)()
 
     def update(self, raw7: Sequence[int], dt: float) -> tuple[float, ...]:
         """Returns roll, pitch, yaw, p, q, r, sin roll, cos roll, sin pitch, cos pitch."""
-        r = (C.c_int16 * 7)(*(int(x) for x in raw7))
+        r = (ct.c_int16 * 7)(*(int(x) for x in raw7))
         self.c.lib.ql_host_est_update(self.buf, r, dt, self._out)
         return tuple(self._out)
 

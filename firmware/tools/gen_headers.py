@@ -168,7 +168,9 @@ def main() -> int:
                 path.write_text(text)
     if args.check and stale:
         names = ", ".join(str(p.relative_to(ROOT)) for p in stale)
-        print(f"stale: {names}; run .venv/bin/python firmware/tools/gen_headers.py", file=sys.stderr)
+        print(
+            f"stale: {names}; run .venv/bin/python firmware/tools/gen_headers.py", file=sys.stderr
+        )
         return 1
     for p in stale:
         print(f"wrote {p.relative_to(ROOT)}")
