@@ -40,7 +40,9 @@ class Geofence:
         except ValueError:
             raise ValueError(f"geofence must be six numbers, got {text!r}") from None
         if len(v) != 6:
-            raise ValueError(f"geofence needs xmin,xmax,ymin,ymax,zmin,zmax, got {text!r}")
+            raise ValueError(
+                f"geofence needs six numbers xmin,xmax,ymin,ymax,zmin,zmax, got {text!r}"
+            )
         return cls((v[0], v[1]), (v[2], v[3]), (v[4], v[5]))
 
     def describe(self) -> str:
