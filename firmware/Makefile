@@ -14,11 +14,15 @@ MCU        ?= atmega2560
 F_CPU      ?= 16000000UL
 ARDUINO    ?= /usr/share/arduino/hardware/arduino/avr
 VARIANT    ?= mega
-FLASH_BUDGET ?= 32768   # bytes (.text + .data); the ATmega2560 has 256 KB, the issue caps it at 64 KB
-RAM_BUDGET   ?= 3072    # bytes (.data + .bss); 8 KB SRAM, the rest is stack; issue cap 4 KB
-CYCLE_BUDGET_PCT ?= 50  # % of one 200 Hz period (80,000 cycles at 16 MHz)
+# Budgets. Flash = .text + .data (the ATmega2560 has 256 KB; the issue caps the budget at 64 KB).
+# RAM = .data + .bss (8 KB SRAM, the rest is stack; cap 4 KB). Cycles: % of one 200 Hz period.
+FLASH_BUDGET ?= 32768
+RAM_BUDGET   ?= 3072
+CYCLE_BUDGET_PCT ?= 50
 PYTHON     ?= python3
 
+# V=1 shows the full commands
+Q := $(if $(V),,@)
 BUILD  := build
 AVRDIR := $(BUILD)/avr
 HOSTDIR := $(BUILD)/host
@@ -70,31 +74,40 @@ bench: $(BENCH_ELF)
 
 # ---------------------------------------------------------------- AVR
 $(AVRDIR)/core/%.o: core/%.cpp $(CORE_HDR) | $(AVRDIR)/core
-	$(CXX) $(CXXFLAGS) -Werror -Icore -c $< -o $@
+	@$(if $(V),:,echo '  CXX     $@')
+	$(Q)$(CXX) $(CXXFLAGS) -Werror -Icore -c $< -o $@
 
 $(AVRDIR)/board/%.o: board/%.cpp $(wildcard board/*.h) $(CORE_HDR) | $(AVRDIR)/board
-	$(CXX) $(CXXFLAGS) $(ARDDEFS) $(INC) -Werror -c $< -o $@
+	@$(if $(V),:,echo '  CXX     $@')
+	$(Q)$(CXX) $(CXXFLAGS) $(ARDDEFS) $(INC) -Werror -c $< -o $@
 
 $(SKETCH_OBJ): quadlink_apm.ino $(wildcard board/*.h) $(CORE_HDR) | $(AVRDIR)
-	$(CXX) $(CXXFLAGS) $(ARDDEFS) $(INC) -Werror -x c++ -c $< -o $@
+	@$(if $(V),:,echo '  CXX     $@')
+	$(Q)$(CXX) $(CXXFLAGS) $(ARDDEFS) $(INC) -Werror -x c++ -c $< -o $@
 
 $(AVRDIR)/arduino/%.c.o: $(ARD_CORE)/%.c | $(AVRDIR)/arduino
-	$(CC) $(CFLAGS) $(ARDDEFS) $(INC) $(ARD_FLAGS:-fpermissive=) -c $< -o $@
+	@$(if $(V),:,echo '  CC      $@')
+	$(Q)$(CC) $(CFLAGS) $(ARDDEFS) $(INC) $(ARD_FLAGS:-fpermissive=) -c $< -o $@
 
 $(AVRDIR)/arduino/%.cpp.o: $(ARD_CORE)/%.cpp | $(AVRDIR)/arduino
-	$(CXX) $(CXXFLAGS) $(ARDDEFS) $(INC) $(ARD_FLAGS) -c $< -o $@
+	@$(if $(V),:,echo '  CXX     $@')
+	$(Q)$(CXX) $(CXXFLAGS) $(ARDDEFS) $(INC) $(ARD_FLAGS) -c $< -o $@
 
 $(AVRDIR)/arduino/%.S.o: $(ARD_CORE)/%.S | $(AVRDIR)/arduino
-	$(CC) -mmcu=$(MCU) -DF_CPU=$(F_CPU) $(ARDDEFS) $(INC) -x assembler-with-cpp -c $< -o $@
+	@$(if $(V),:,echo '  CC      $@')
+	$(Q)$(CC) -mmcu=$(MCU) -DF_CPU=$(F_CPU) $(ARDDEFS) $(INC) -x assembler-with-cpp -c $< -o $@
 
 $(AVRDIR)/libarduino.a: $(ARD_OBJ)
-	avr-gcc-ar rcs $@ $^ 2>/dev/null || avr-ar rcs $@ $^
+	@$(if $(V),:,echo '  AR      $@')
+	$(Q)avr-gcc-ar rcs $@ $^ 2>/dev/null || avr-ar rcs $@ $^
 
 $(ELF): $(SKETCH_OBJ) $(CORE_OBJ) $(BOARD_OBJ) $(AVRDIR)/libarduino.a
-	$(CXX) $(LDFLAGS) -o $@ $(SKETCH_OBJ) $(CORE_OBJ) $(BOARD_OBJ) $(AVRDIR)/libarduino.a -lm
+	@$(if $(V),:,echo '  LD      $@')
+	$(Q)$(CXX) $(LDFLAGS) -o $@ $(SKETCH_OBJ) $(CORE_OBJ) $(BOARD_OBJ) $(AVRDIR)/libarduino.a -lm
 
 $(HEX): $(ELF)
-	$(OBJCOPY) -O ihex -R .eeprom $< $@
+	@$(if $(V),:,echo '  HEX     $@')
+	$(Q)$(OBJCOPY) -O ihex -R .eeprom $< $@
 
 # Size report and budget: flash = .text + .data, RAM = .data + .bss (+ .noinit).
 size: $(ELF)
@@ -108,23 +121,26 @@ size: $(ELF)
 
 # ---------------------------------------------------------------- simavr cycle budget
 $(AVRDIR)/bench/%.o: bench/%.cpp $(CORE_HDR) board/esc.h board/apm26_pins.h | $(AVRDIR)/bench
-	$(CXX) $(CXXFLAGS) -Werror -Icore -c $< -o $@
+	@$(if $(V),:,echo '  CXX     $@')
+	$(Q)$(CXX) $(CXXFLAGS) -Werror -Icore -c $< -o $@
 
 $(BENCH_ELF): $(AVRDIR)/bench/cycles_main.o $(CORE_OBJ)
-	$(CXX) $(LDFLAGS) -o $@ $^ -lm
+	@$(if $(V),:,echo '  LD      $@')
+	$(Q)$(CXX) $(LDFLAGS) -o $@ $^ -lm
 
 cycles: $(BENCH_ELF)
-	$(PYTHON) ../benchmarks/firmware_cycles.py --elf $(BENCH_ELF) --budget-pct $(CYCLE_BUDGET_PCT)
+	@$(PYTHON) ../benchmarks/firmware_cycles.py --elf $(BENCH_ELF) --budget-pct $(CYCLE_BUDGET_PCT)
 
 # ---------------------------------------------------------------- host library
 HOSTFLAGS := -std=c++11 -O2 -fPIC -shared -ffp-contract=off -fvisibility=hidden -Wall -Wextra -Werror
 
 $(HOSTLIB): $(wildcard core/*.cpp) $(CORE_HDR) | $(HOSTDIR)
-	$(HOSTCXX) $(HOSTFLAGS) -Icore $(wildcard core/*.cpp) -o $@
+	@$(if $(V),:,echo '  HOSTCXX $@')
+	$(Q)$(HOSTCXX) $(HOSTFLAGS) -Icore $(wildcard core/*.cpp) -o $@
 
 # ---------------------------------------------------------------- dirs
 $(AVRDIR) $(AVRDIR)/core $(AVRDIR)/board $(AVRDIR)/arduino $(AVRDIR)/bench $(HOSTDIR):
-	mkdir -p $@
+	$(Q)mkdir -p $@
 
 clean:
 	rm -rf $(BUILD)

@@ -7,7 +7,6 @@ CI installs it (.ci/apt-firmware.txt), so there they run.
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import subprocess
@@ -15,6 +14,10 @@ import sys
 from pathlib import Path
 
 import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "firmware" / "host"))
+
+import qlcore
 
 ROOT = Path(__file__).resolve().parent.parent
 FIRMWARE = ROOT / "firmware"
@@ -25,14 +28,7 @@ needs_avr = pytest.mark.skipif(not HAVE_AVR, reason="gcc-avr / arduino-core-avr 
 
 
 def make(*args: str) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "MAKEFLAGS": ""}
-    return subprocess.run(
-        ["make", "-C", str(FIRMWARE), f"-j{os.cpu_count() or 2}", *args],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=300,
-    )
+    return qlcore.make(*args, check=False)  # one make at a time in the shared build tree
 
 
 def test_generated_headers_match_the_python_reference() -> None:

@@ -47,17 +47,27 @@ _U8P = ct.POINTER(ct.c_uint8)
 _I32P = ct.POINTER(ct.c_int32)
 
 
-def build() -> Path:
-    """Build (or bring up to date) the host library; returns its path."""
-    lock = FIRMWARE / "build" / ".host.lock"
+def make(*args: str, check: bool = True) -> subprocess.CompletedProcess[str]:
+    """``make -C firmware ARGS`` under a file lock: pytest-xdist workers share the build tree."""
+    lock = FIRMWARE / "build" / ".make.lock"
     lock.parent.mkdir(parents=True, exist_ok=True)
     with open(lock, "w") as fh:
         fcntl.flock(fh, fcntl.LOCK_EX)
-        subprocess.run(
-            ["make", "-s", "-C", str(FIRMWARE), "host"],
-            check=True,
+        r = subprocess.run(
+            ["make", "-C", str(FIRMWARE), f"-j{os.cpu_count() or 2}", *args],
+            capture_output=True,
+            text=True,
             env={**os.environ, "MAKEFLAGS": ""},
+            timeout=600,
         )
+    if check and r.returncode != 0:
+        raise RuntimeError(f"make {' '.join(args)} failed:\n{r.stdout[-4000:]}\n{r.stderr[-4000:]}")
+    return r
+
+
+def build() -> Path:
+    """Build (or bring up to date) the host library; returns its path."""
+    make("host")
     return LIB
 
 
