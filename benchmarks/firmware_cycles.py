@@ -41,10 +41,10 @@ def run_simavr(elf: Path, timeout_s: float = 120.0) -> dict[str, int]:
         check=False,
     )
     text = re.sub(r"\x1b\[[0-9;]*m", "", proc.stdout + proc.stderr)
-    lines = re.findall(r"QL_BENCH((?: \w+=\d+)+)", text)  # simavr prints ~256 chars per line
+    lines = re.findall(r"QL_BENCH((?: \w+=-?\d+)+)", text)  # simavr prints ~256 chars per line
     if not lines:
         raise SystemExit(f"no QL_BENCH line in the simavr output (rc {proc.returncode}):\n{text}")
-    return {k: int(v) for line in lines for k, v in re.findall(r"(\w+)=(\d+)", line)}
+    return {k: int(v) for line in lines for k, v in re.findall(r"(\w+)=(-?\d+)", line)}
 
 
 def check(r: dict[str, int], budget_pct: float) -> list[str]:

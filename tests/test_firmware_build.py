@@ -72,3 +72,81 @@ def test_one_iteration_fits_half_the_200_hz_period_under_simavr() -> None:
     assert int(m.group(1)) <= 40_000  # 50 % of 80,000 cycles at 16 MHz / 200 Hz
     assert "delay_cycles(10000) -> 10000" in r.stdout  # the timing method checked itself
     assert "cycle budget OK" in r.stdout
+
+
+def _bench_on_the_host() -> dict[str, float]:
+    """firmware/bench/cycles_main.cpp's run, replayed on the host build of the same core."""
+    import struct
+    from dataclasses import replace
+
+    from firmware_emu.autopilot_params import autopilot_params_for
+    from firmware_emu.vehicles import HORC250
+    from groundstation.protocol import v2
+
+    rng = 12345
+
+    def rnd(span: int) -> int:
+        nonlocal rng
+        rng = (rng * 1664525 + 1013904223) & 0xFFFFFFFF
+        return ((rng >> 16) % (2 * span + 1)) - span
+
+    params = replace(
+        autopilot_params_for(HORC250), calibration_delay_s=0.02, calibration_window_s=0.02
+    )
+    fw = qlcore.Firmware(params, "v2", 1000)
+    est = qlcore.Estimator(1.0)
+    has_yaw = False
+
+    def iteration(t: int, frame: bytes, raw: list[int]) -> None:
+        nonlocal has_yaw
+        est.integrate_yaw(not has_yaw)
+        out = est.update(raw, 0.005)
+        fw.receive(t, frame)
+        has_yaw = has_yaw or fw.status(t).has_seq
+        fw.outgoing(t)
+        fw.step(t, out[:6], out[6:10])
+
+    def frame(f: tuple[int, ...], seq: int) -> bytes:
+        return v2.build_frame(v2.MsgId.SETPOINT, seq, struct.pack("<hhhHh", *f))
+
+    t = 1000
+    raw = [0, 0, 4096, 0, 0, 0, 0]
+    for _ in range(20):
+        iteration(t, frame((0, 0, 0, 11000, 0), 0), raw)
+        t += 5000
+    fw.receive(t, v2.build_frame(v2.MsgId.COMMAND, 1, bytes([1])))
+    for i in range(400):
+        f = (rnd(2500), rnd(2500), rnd(18000), 15000 + rnd(3000), rnd(18000))
+        raw = [rnd(400) + (4096 if k == 2 else 0) for k in range(7)]
+        iteration(t, frame(f, i & 0xFF), raw)
+        t += 5000
+    s = fw.status(t)
+    return {
+        **{f"p{k}_mus": s.pulses_us[k] * 1000 for k in range(4)},
+        **{f"i{k}_mus": s.integrators_us[k] * 1000 for k in range(3)},
+        "roll_urad": s.attitude[0] * 1e6,
+        "pitch_urad": s.attitude[1] * 1e6,
+        "yaw_urad": s.attitude[2] * 1e6,
+        "loops": s.loop_count,
+    }
+
+
+@needs_avr
+@pytest.mark.skipif(not HAVE_SIMAVR, reason="simavr not installed")
+def test_the_avr_build_computes_what_the_host_build_computes() -> None:
+    """The differential tests check the host build of the core; this checks that the AVR
+    build (avr-libc's float routines, 8-bit integer promotion, 16-bit int) computes the same
+    420 iterations under simavr: pulses and integrators to 0.01 µs, angles to 1 µrad."""
+    import importlib.util
+
+    assert make("bench").returncode == 0
+    spec = importlib.util.spec_from_file_location("fwc", ROOT / "benchmarks" / "firmware_cycles.py")
+    assert spec and spec.loader
+    fwc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fwc)
+    avr = fwc.run_simavr(FIRMWARE / "build" / "avr" / "bench.elf")
+    host = _bench_on_the_host()
+    assert avr["loops"] == host["loops"] == 420 and avr["frames_ok"] == 421
+    for k, v in host.items():
+        tol = 10 if k.endswith("_mus") else 2  # 0.01 µs; 2 µrad (printed rounded)
+        assert abs(avr[k] - v) <= tol, (k, avr[k], v)

@@ -56,6 +56,18 @@ static void kv(const char* k, uint32_t v) {
     putc0('=');
     putu(v);
 }
+static void kvs(const char* k, float x, float scale) { /* signed, x * scale rounded */
+    float v = x * scale;
+    int32_t q = (int32_t)(v < 0.0f ? v - 0.5f : v + 0.5f);
+    putc0(' ');
+    puts0(k);
+    putc0('=');
+    if (q < 0) {
+        putc0('-');
+        q = -q;
+    }
+    putu((uint32_t)q);
+}
 
 static uint32_t rng = 12345u;
 static int16_t rnd(int16_t span) { /* uniform-ish in [-span, span] */
@@ -189,7 +201,21 @@ int main(void) {
     kv("worst_out", worst.out);
     kv("worst_core", worst.core);
     kv("worst_step", worst.step);
-    kv("pulse0_x100", (uint32_t)(fw.ap.pulses_us[0] * 100.0f));
+    /* final state, for the AVR-vs-host check (tests/test_firmware_build.py replays the run) */
+    puts0("\nQL_BENCH");
+    for (uint8_t k = 0; k < 4; k++) {
+        static const char* names[4] = {"p0_mus", "p1_mus", "p2_mus", "p3_mus"};
+        kvs(names[k], fw.ap.pulses_us[k], 1000.0f);
+    }
+    kvs("i0_mus", fw.ap.ctrl.integrators_us[0], 1000.0f);
+    kvs("i1_mus", fw.ap.ctrl.integrators_us[1], 1000.0f);
+    kvs("i2_mus", fw.ap.ctrl.integrators_us[2], 1000.0f);
+    puts0("\nQL_BENCH");
+    kvs("roll_urad", fw.ap.att[0], 1e6f);
+    kvs("pitch_urad", fw.ap.att[1], 1e6f);
+    kvs("yaw_urad", fw.ap.att[2], 1e6f);
+    kv("frames_ok", fw.dec.v2.c.frames_ok);
+    kv("loops", fw.ap.loops);
     puts0("\n");
     __builtin_avr_delay_cycles(20000); /* let the last byte leave the UART */
     cli();
