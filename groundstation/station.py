@@ -203,7 +203,8 @@ class VehicleStation:
         elif self.mode is not Mode.IDLE:
             hl = self._single(t, pos, vel, yaw, peers)
         if hl is None:
-            self.reference_pos = self.pos_sp.copy()
+            if self.mode is not Mode.COUPLED:  # a coupled lower's reference is the upper's
+                self.reference_pos = self.pos_sp.copy()
             sp = Setpoint(
                 roll=0.0,
                 pitch=0.0,
