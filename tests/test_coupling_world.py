@@ -62,7 +62,7 @@ def run_to_contact(w: World, max_steps: int = 400) -> None:
 
 
 def momentum(w: World) -> np.ndarray:
-    return sum(v.plant.params.mass_kg * v.plant.state[3:6] for v in w.vehicles.values())
+    return np.sum([v.plant.params.mass_kg * v.plant.state[3:6] for v in w.vehicles.values()], 0)
 
 
 def test_flight_params_carry_the_assembly() -> None:

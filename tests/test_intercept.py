@@ -117,7 +117,8 @@ def test_joint_sends_both_autopilots_the_same_collective_and_their_own_axes() ->
     assert out.lower.yaw_sp - yaw_l == pytest.approx(0.35 - yaw_u)
     hover = joint_outputs(jp, GAINS, (0, 0, 1), (0, 0, 0), 0.0, 0.0, (0, 0, 1))
     assert hover.upper.thrust_us == pytest.approx(1722.0)  # the coupled hover pulse
-    assert joint_outputs(joint(False), GAINS, (0, 0, 1), 0, 0, 0, (0, 0, 1)).lower is None
+    passive = joint_outputs(joint(False), GAINS, (0, 0, 1), (0, 0, 0), 0.0, 0.0, (0, 0, 1))
+    assert passive.lower is None
 
 
 def test_brake_setpoint_asks_for_zero_acceleration_horizontally() -> None:
