@@ -279,7 +279,8 @@ async def test_footer_and_help_screen_list_the_bindings_with_ids() -> None:
         footer = screen_text(app).splitlines()[-1]
         for label in ("^k KILL ALL", "a Arm", "d Disarm", "h Hold", "l Land", "u Update set"):
             assert label in footer
-        assert "v Switch vehicle" in footer and "s Scenario/gains" in footer and "? Help" in footer
+        assert "v Vehicle" in footer and "s Scenarios" in footer and "? Help" in footer
+        assert "xyzr Edit" in footer and "^q Quit" in footer
         await pilot.press("question_mark")
         text = screen_text(app)
         for bid in ("kill", "arm", "disarm", "hold", "land", "update-setpoints", "switch-vehicle"):
@@ -415,3 +416,18 @@ async def test_in_idle_the_fields_follow_the_vehicle_so_z_alone_climbs_in_place(
         await settle(pilot)
         (t,) = targets(client)
         assert t.vehicle == "quad2" and t.position == pytest.approx((0.02, 1.5, 1.0))
+
+
+async def test_edit_key_puts_the_keyboard_in_the_selected_vehicles_fields() -> None:
+    client = ScriptedClient([two()])
+    app = QuadlinkApp(client)
+    async with app.run_test(size=SIZE) as pilot:
+        await settle(pilot)
+        await pilot.press("2", "e")
+        assert app.focused is entry(app, "quad2").field("x")
+        await pilot.press("escape", "r")
+        assert app.focused is entry(app, "quad2").field("yaw")
+        await pilot.press("escape", "z", *"0.7", "enter")  # select-on-focus: typing replaces
+        await settle(pilot)
+        assert targets(client) == [SetTarget("quad2", (0.0, 0.0, 0.7), 0.0)]
+        assert app.focused is None

@@ -33,162 +33,21 @@ from groundstation.bus import (
     UiRequest,
     VehicleAction,
 )
+from groundstation.tui.bindings import ALWAYS, BINDINGS, NUDGE_M, NUDGE_YAW_DEG
 from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected
 from groundstation.tui.widgets.event_log import EventLog
 from groundstation.tui.widgets.help_screen import HelpScreen
 from groundstation.tui.widgets.scenario_panel import ScenarioPanel
 from groundstation.tui.widgets.vehicle_column import VehicleColumn, column_id
 
-NUDGE_M = 0.1  # arrow / page keys move the staged set point by this much [m]
-NUDGE_YAW_DEG = 5.0
 SILENT_AFTER_S = 1.0  # no snapshot for this long: the header says so, loudly
-
-
-def _b(key: str, action: str, desc: str, bid: str, show: bool = True, **kw: Any) -> Binding:
-    return Binding(key, action, desc, show=show, id=bid, **kw)
 
 
 class QuadlinkApp(App[None], inherit_bindings=False):
     CSS_PATH = "quadlink.tcss"
     AUTO_FOCUS = None  # letters are commands; a field takes them only when the operator clicks it
     ENABLE_COMMAND_PALETTE = False
-    BINDINGS: ClassVar[list[BindingType]] = [
-        _b("ctrl+k", "kill", "KILL ALL", "kill", priority=True, tooltip="KILL every motor now"),
-        _b(
-            "k",
-            "kill",
-            "KILL ALL",
-            "kill-k",
-            show=False,
-            tooltip="KILL every motor (no field focused)",
-        ),
-        _b("a", "vehicle('arm')", "Arm", "arm", tooltip="arm the selected vehicle"),
-        _b("d", "vehicle('disarm')", "Disarm", "disarm", tooltip="disarm the selected vehicle"),
-        _b("h", "vehicle('hold')", "Hold", "hold", tooltip="hold the selected vehicle where it is"),
-        _b("l", "vehicle('land')", "Land", "land", tooltip="land the selected vehicle"),
-        _b("L", "land_all", "Land all", "land-all", show=False, tooltip="land every vehicle"),
-        _b(
-            "c",
-            "vehicle('calibrate')",
-            "Calibrate",
-            "calibrate",
-            show=False,
-            tooltip="recalibrate the selected vehicle's IMU",
-        ),
-        _b(
-            "i",
-            "vehicle('idle')",
-            "Idle",
-            "idle",
-            show=False,
-            tooltip="station idle for the selected vehicle (no set points sent)",
-        ),
-        _b(
-            "u",
-            "update_setpoints",
-            "Update set points",
-            "update-setpoints",
-            tooltip="apply every vehicle's staged set point",
-        ),
-        _b(
-            "v",
-            "next_vehicle",
-            "Switch vehicle",
-            "switch-vehicle",
-            tooltip="select the next vehicle",
-        ),
-        _b("1", "select(0)", "Vehicle 1", "select-1", show=False, tooltip="select vehicle 1"),
-        _b("2", "select(1)", "Vehicle 2", "select-2", show=False, tooltip="select vehicle 2"),
-        _b(
-            "s",
-            "scenarios",
-            "Scenario/gains",
-            "scenarios",
-            tooltip="start a scenario, see its gain schedule, edit gains",
-        ),
-        _b(
-            "left",
-            "nudge('x', -1)",
-            "x −",
-            "nudge-x-minus",
-            show=False,
-            tooltip=f"staged x − {NUDGE_M} m",
-        ),
-        _b(
-            "right",
-            "nudge('x', 1)",
-            "x +",
-            "nudge-x-plus",
-            show=False,
-            tooltip=f"staged x + {NUDGE_M} m",
-        ),
-        _b(
-            "up",
-            "nudge('y', 1)",
-            "y +",
-            "nudge-y-plus",
-            show=False,
-            tooltip=f"staged y + {NUDGE_M} m",
-        ),
-        _b(
-            "down",
-            "nudge('y', -1)",
-            "y −",
-            "nudge-y-minus",
-            show=False,
-            tooltip=f"staged y − {NUDGE_M} m",
-        ),
-        _b(
-            "pageup,plus",
-            "nudge('z', 1)",
-            "z +",
-            "nudge-z-plus",
-            show=False,
-            tooltip=f"staged z + {NUDGE_M} m",
-        ),
-        _b(
-            "pagedown,minus",
-            "nudge('z', -1)",
-            "z −",
-            "nudge-z-minus",
-            show=False,
-            tooltip=f"staged z − {NUDGE_M} m",
-        ),
-        _b(
-            "left_square_bracket",
-            "nudge('yaw', -1)",
-            "yaw −",
-            "nudge-yaw-minus",
-            show=False,
-            tooltip=f"staged yaw − {NUDGE_YAW_DEG:g}°",
-        ),
-        _b(
-            "right_square_bracket",
-            "nudge('yaw', 1)",
-            "yaw +",
-            "nudge-yaw-plus",
-            show=False,
-            tooltip=f"staged yaw + {NUDGE_YAW_DEG:g}°",
-        ),
-        _b(
-            "escape",
-            "unfocus",
-            "Leave field",
-            "unfocus",
-            show=False,
-            tooltip="leave a set-point field (letters become commands again)",
-        ),
-        _b("question_mark,f1", "help", "Help", "help", tooltip="this help"),
-        _b(
-            "ctrl+q",
-            "quit",
-            "Quit",
-            "quit",
-            priority=True,
-            tooltip="quit: sends Shutdown to the runtime, then closes",
-        ),
-        Binding("ctrl+c", "help_quit", show=False, system=True),
-    ]
+    BINDINGS: ClassVar[list[BindingType]] = list(BINDINGS)
 
     snapshot: reactive[Snapshot | None] = reactive(None, always_update=True, init=False)
     selected: reactive[str | None] = reactive(None, init=False)
@@ -224,8 +83,12 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         self.scenario_panel = ScenarioPanel(id="scenario")
         with Horizontal(id="topbar"):
             yield self.status_bar
-            yield Button("Update set points  u", id="update", variant="primary", compact=True)
-            yield Button("KILL ALL  ctrl+k", id="kill", variant="error", compact=True)
+            # for the mouse only: never focusable, so Tab + Enter cannot press KILL by accident
+            update = Button("Update set points  u", id="update", variant="primary", compact=True)
+            kill = Button("KILL ALL  ctrl+k", id="kill", variant="error", compact=True)
+            for button in (update, kill):
+                button.can_focus = False
+                yield button
         yield self.vehicles_box
         yield self.scenario_panel
         yield self.event_log
@@ -342,6 +205,13 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         if self.event_log.is_attached:
             self.event_log.add(t, level, message)
 
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        """Under the help screen only KILL, help and quit act (priority keys reach the app)."""
+        if isinstance(self.screen, HelpScreen):
+            ids = {b.id for b in BINDINGS if b.action == action}
+            return bool(ids & ALWAYS) or action == "help_quit"
+        return True
+
     # ------------------------------------------------------------------ requests up
     def send(self, request: UiRequest) -> None:
         t = None if self.snapshot is None else self.snapshot.t
@@ -413,10 +283,18 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         step = NUDGE_YAW_DEG if axis == "yaw" else NUDGE_M
         self.column(self.selected).entry.nudge(axis, sign * step)
 
+    def action_edit(self, field: str) -> None:
+        if self.selected is not None:
+            # at once, not `focus()` (deferred): the keys typed right after must find it focused
+            self.screen.set_focus(self.column(self.selected).entry.field(field))
+
     def action_unfocus(self) -> None:
         self.screen.set_focus(None)
 
     def action_help(self) -> None:
+        if isinstance(self.screen, HelpScreen):
+            self.pop_screen()
+            return
         bindings = [b for b in self.BINDINGS if isinstance(b, Binding)]
         self.push_screen(HelpScreen(bindings))
 
