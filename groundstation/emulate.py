@@ -42,12 +42,9 @@ def free_udp_port() -> int:
 EMULATOR_RT_PRIORITY = 10  # below the ground station's loop (20)
 
 
-def _child_setup(realtime: bool) -> None:  # pragma: no cover - runs in the child before exec
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec
     with contextlib.suppress(Exception):
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    if realtime:  # the emulated vehicles keep their 200 Hz pace on a busy machine
-        with contextlib.suppress(Exception):
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(EMULATOR_RT_PRIORITY))
 
 
 @dataclass
@@ -125,11 +122,7 @@ class Emulator:
             stdin=subprocess.DEVNULL,
             text=True,
             start_new_session=True,  # the terminal's Ctrl-C is ours to handle
-            preexec_fn=(
-                (lambda: _child_setup(self.opts.realtime))
-                if sys.platform.startswith("linux")
-                else None
-            ),
+            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None,
         )
         self.starts += 1
         assert self.proc.stdout is not None
@@ -154,6 +147,14 @@ class Emulator:
             self.stop()
             tail = "\n".join(self.output[-20:])
             raise EmulatorError(f"firmware-emu serve did not get ready:\n{tail}")
+        if self.opts.realtime:
+            # The emulated vehicles keep their 200 Hz pace on a busy machine. Raised only now,
+            # after start-up: a process importing numpy at FIFO priority would hold a CPU for a
+            # second and trip the kernel's RT throttling, stalling every RT task on that CPU.
+            with contextlib.suppress(Exception):
+                os.sched_setscheduler(
+                    self.proc.pid, os.SCHED_FIFO, os.sched_param(EMULATOR_RT_PRIORITY)
+                )
         self._reader = threading.Thread(target=self._drain, args=(out,), daemon=True)
         self._reader.start()
 

@@ -6,7 +6,8 @@ A thin shell: it opens, reads, writes and reopens; it decides nothing. Any error
 unplugged, the pty's other end closed, the TCP peer gone) closes the port and marks the link
 lost; `service(now)` then tries to reopen the *same path* every `retry_s`, so a device that
 comes back, or an emulator restarted behind the same stable symlink (a new /dev/pts/N), is
-picked up by itself. Reads and writes never block: fd-backed ports are written with
+picked up by itself (but never a stale symlink whose pty number the kernel has given to
+someone else: `stale_symlink`). Reads and writes never block: fd-backed ports are written with
 `os.write` on the non-blocking descriptor and socket:// ports with `send` on the non-blocking
 socket (pyserial's own `write` with `write_timeout=0` spins on EAGAIN), and bytes the port
 cannot take are counted as dropped, as a serial line would lose them.
@@ -29,6 +30,27 @@ CONNECTING, CONNECTED, LOST = "connecting", "connected", "lost"
 class LinkEvent:
     state: str  # the new state
     detail: str  # what happened, for the event log
+
+
+def stale_symlink(path: str) -> str:
+    """Why `path` must not be opened now ("" if it may be).
+
+    A process killed with SIGKILL leaves its symlink to /dev/pts/N behind; the kernel soon
+    gives that pty number to someone else's new pty, and opening the old symlink would connect
+    to a stranger. A pty is always created before its symlink, so a pty node newer than the
+    symlink (ctime > the link's mtime) means the symlink is stale: wait for it to be replaced.
+    """
+    if not path.startswith("/") or not os.path.islink(path):
+        return ""
+    try:
+        target = os.path.realpath(path)
+        if not target.startswith("/dev/pts/"):
+            return ""
+        if os.stat(target).st_ctime_ns > os.lstat(path).st_mtime_ns:
+            return f"{path} is stale: {target} is newer than the symlink (waiting for a new one)"
+    except OSError:
+        return ""
+    return ""
 
 
 class Link:
@@ -54,6 +76,10 @@ class Link:
         if self.port is not None or now < self._next_try:
             return None
         self._next_try = now + self.retry_s
+        stale = stale_symlink(self.url)
+        if stale:
+            self.last_error = stale
+            return None
         try:
             port = serial.serial_for_url(self.url, baudrate=self.baud, timeout=0, do_not_open=True)
             port.open()

@@ -56,6 +56,7 @@ from groundstation.runtime_stats import PeriodStats
 SPIN_S = 0.0005  # busy-wait this close to a tick instead of sleeping and handling input
 SHUTDOWN_GRACE_S = 0.6  # after Shutdown, wait this long at most for disarm acks
 WARMUP_S = 1.0  # period statistics start after this long
+LATE_WARN_S = 0.005  # a period error above this (or a quarter period) is an event
 
 
 @dataclass(frozen=True)
@@ -326,6 +327,7 @@ class Runtime:
         k = 0
         next_snapshot = 0.0
         next_loop_rec = 1.0
+        next_late = 0.0
         error: str | None = None
         try:
             while not self._stop:
@@ -335,7 +337,10 @@ class Runtime:
                 now = time.monotonic()
                 t = now - self._t0
                 if t >= WARMUP_S:  # first-use costs (imports, schemas, first frames) excluded
-                    self.period.tick(now)
+                    err = self.period.tick(now)
+                    if err is not None and err > max(LATE_WARN_S, 0.25 * dt) and t >= next_late:
+                        next_late = t + 1.0  # at most one such warning a second
+                        self.core.event(t, "warning", f"HL loop: a period off by {err * 1e3:.1f} ms")
                 self.core.tick(t)
                 self._write_links(t)
                 self.core.service(t)
@@ -459,6 +464,7 @@ class RuntimeProcess(RuntimeClient):
         self.summary: RunSummary | None = None
         self._backlog: list[Snapshot | EventRecord | RequestResult] = []
         self._ended = False
+        self._last_t = 0.0  # runtime clock of the newest snapshot
 
     @property
     def pid(self) -> int | None:
@@ -478,7 +484,7 @@ class RuntimeProcess(RuntimeClient):
                 "" if self.summary is None or not self.summary.error else f": {self.summary.error}"
             )
             self._backlog.append(
-                EventRecord(time.monotonic(), "error", f"runtime process ended (exit {code}){why}")
+                EventRecord(self._last_t, "error", f"runtime process ended (exit {code}){why}")
             )
 
     def _drain(self) -> None:
@@ -488,6 +494,8 @@ class RuntimeProcess(RuntimeClient):
                 if isinstance(m, RunSummary):
                     self.summary = m
                 else:
+                    if isinstance(m, Snapshot):
+                        self._last_t = m.t
                     self._backlog.append(m)
         except (EOFError, OSError):
             if self.summary is None:

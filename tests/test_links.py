@@ -9,7 +9,7 @@ import time
 import tty
 from pathlib import Path
 
-from groundstation.links import CONNECTED, CONNECTING, LOST, Link
+from groundstation.links import CONNECTED, CONNECTING, LOST, Link, stale_symlink
 
 
 def _pty() -> tuple[int, int, str]:
@@ -62,6 +62,13 @@ def test_pty_behind_a_symlink_is_lost_and_reopened_on_the_new_pty(tmp_path: Path
         _, ev = link.read(time.monotonic())
     assert ev is not None and ev.state == LOST and link.state == LOST
     assert link.service(time.monotonic() + 1.0) is None  # nothing to open yet
+    # the kernel hands the dead pty's number to a stranger: the old symlink must not be used
+    m_x, s_x, path_x = _pty()
+    if path_x == path1:
+        assert link.service(time.monotonic() + 1.5) is None
+        assert "stale" in link.last_error and link.state == LOST
+    os.close(m_x)
+    os.close(s_x)
     # ... and comes back on a new pty behind the same symlink
     m2, s2, path2 = _pty()
     sym.unlink()
@@ -124,3 +131,17 @@ def test_a_missing_device_keeps_connecting_quietly(tmp_path: Path) -> None:
     assert "no-such-tty" in link.last_error or link.last_error
     assert link.service(0.05) is None  # not retried before retry_s
     assert link.write(0.0, b"abc") == (0, None) and link.dropped == 3
+
+
+def test_a_symlink_older_than_its_pty_is_stale(tmp_path: Path) -> None:
+    m, s, path = _pty()
+    sym = tmp_path / "quad1"
+    sym.symlink_to(path)
+    assert stale_symlink(str(sym)) == ""  # made after its pty: fine
+    os.utime(sym, (1.0, 1.0), follow_symlinks=False)  # as if left behind by a killed process
+    assert "stale" in stale_symlink(str(sym))
+    link = Link(str(sym))
+    assert link.service(0.0) is None and "stale" in link.last_error
+    assert stale_symlink(str(tmp_path / "missing")) == "" and stale_symlink("loop://") == ""
+    os.close(m)
+    os.close(s)
