@@ -91,9 +91,21 @@ async def test_panels_show_link_vehicle_and_flight_in_ui_units() -> None:
         led_on=True,
         calibration_remaining_s=3.2,
         failsafe="LEVEL_DESCEND",
-        link=link(url="/dev/pts/8", state="lost", tx_bytes_per_s=4608.0),
+        link=link(
+            url="/dev/pts/8",
+            state="lost",
+            tx_bytes_per_s=4608.0,
+            rx_silent_s=2.5,
+            last_error="port vanished: [Errno 5] Input/output error",
+        ),
+        setpoints_sent=False,
+        station_mode="land",
+        position=(0.5, 0.0, 0.8),
+        position_sp=(0.5, 0.0, 0.0),
+        reference_position=(0.5, 0.0, 0.6),
     )
-    client = ScriptedClient([snapshot(2.0, v1, v2, scenario="intercept")])
+    snap = snapshot(2.0, v1, v2, scenario="intercept", hl_overruns=3, log_path="logs/gs-1.mcap")
+    client = ScriptedClient([snap])
     app = QuadlinkApp(client)
     async with app.run_test(size=SIZE) as pilot:
         await settle(pilot)
@@ -114,7 +126,10 @@ async def test_panels_show_link_vehicle_and_flight_in_ui_units() -> None:
         assert "0.10   -0.20    0.95" in text
         assert "5.0    -2.5" in text and "4.0    -2.0    1.0" in text
         assert "1510  1490  1505  1495" in text
-        assert "scenario intercept" in text
+        assert "scenario intercept" in text and "overruns 3" in text
+        assert "rx silent 2.5 s" in text and "port vanished: [Errno 5]" in text
+        assert "NOT SENT" in text and "tracking     0.50    0.00    0.60" in text
+        assert "events · log logs/gs-1.mcap" in text
         assert app.column("quad2").panel.has_class("-failsafe", "-lost")
         assert app.column("quad1").panel.has_class("-armed", "-selected")
         svg = app.export_screenshot()

@@ -150,6 +150,9 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             await self._ensure_columns(names)
         for view in snap.vehicles:
             self.column(view.name).show(snap.t, view)
+        log = f"events · log {snap.log_path}" if snap.log_path else "events"
+        if self.event_log.border_title != log:
+            self.event_log.border_title = log
         self.snapshot = snap
 
     def _plot_only(self, snap: Snapshot) -> None:
@@ -189,6 +192,8 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             if snap.hl_period_error_p99_s is not None:
                 p99 = snap.hl_period_error_p99_s
                 t.append(f" p99 err {p99 * 1e3:.1f} ms", "bold red" if p99 > 2e-3 else "dim")
+            if snap.hl_overruns:
+                t.append(f" overruns {snap.hl_overruns}", "bold red")
             t.append("  scenario ", "dim")
             t.append(snap.scenario or "none", "bold cyan" if snap.scenario else "dim")
         if self._last_snapshot_wall is not None:

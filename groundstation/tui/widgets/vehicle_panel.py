@@ -68,6 +68,13 @@ def link_text(
     t.append(_age(telemetry_age_s), _age_style(telemetry_age_s))
     t.append("  mocap ")
     t.append(_age(mocap_age_s), _age_style(mocap_age_s))
+    if link.rx_silent_s is not None and link.rx_silent_s > 0.5:
+        t.append(f"  rx silent {link.rx_silent_s:.1f} s", "bold red")
+    if link.dropped_bytes:
+        t.append(f"  dropped {link.dropped_bytes} B", "bold red")
+    if link.state != "connected" and link.last_error:
+        t.append("\n  ")
+        t.append(link.last_error[:60], "bold red")
     return t
 
 
@@ -117,7 +124,14 @@ def flight_text(v: VehicleView) -> Text:
     t.append("\n")
     t.append("  set point", "dim")
     t.append(_row(v.position_sp, v.yaw_sp), "yellow")
+    if not v.setpoints_sent:
+        t.append("  NOT SENT", "bold white on red")
     t.append("\n")
+    ref = v.reference_position
+    if ref is not None and math.dist(ref, v.position_sp) > 0.01:  # a landing ramp, a docking aim
+        t.append("  tracking ", "dim")
+        t.append(_row(ref, None)[:-7], "yellow")
+        t.append("\n")
     t.append("  error    ", "dim")
     if pos is None:
         t.append(f"{DASH:>8}")
