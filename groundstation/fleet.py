@@ -56,8 +56,16 @@ class GroundStation:
         yaw: float = 0.0,
         velocity: tuple[float, float, float] | None = None,
     ) -> None:
-        """Send ``name`` to a set point (moving from now at ``velocity``); chasers are told."""
-        self.stations[name].goto(position, yaw, velocity, t_ref=t)
+        """Send ``name`` to a set point (moving from now at ``velocity``); chasers are told.
+
+        A coupled lower vehicle has no set points of its own (the stack flies on the upper's):
+        the request is logged and dropped.
+        """
+        st = self.stations[name]
+        if st.mode is Mode.COUPLED and not st.upper_role:
+            st.note(f"{name}: set point ignored, coupled below {st.target}")
+            return
+        st.goto(position, yaw, velocity, t_ref=t)
         for chaser, plan in self.plans.items():
             st = self.stations[chaser]
             if plan.lower == name and st.mode is Mode.INTERCEPT and st.scheduler is not None:

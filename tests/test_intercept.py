@@ -217,3 +217,7 @@ def test_ground_station_intercepts_detects_coupling_and_flies_the_stack(active: 
     gs.goto(t, "chaser", (2.0, 0.0, 1.5))
     gs.tick(t + 0.05, frames(t + 0.05, (1.0, 0.0, 1.15), (1.0, 0.0, 1.0)))
     assert gs.stations["target"].reference_pos == pytest.approx([2.0, 0.0, 1.35])
+    gs.goto(t, "target", (5.0, 5.0, 1.0))  # the lower has no set points of its own now
+    ticks = gs.tick(t + 0.1, frames(t + 0.1, (1.0, 0.0, 1.15), (1.0, 0.0, 1.0)))
+    assert any("set point ignored" in e for e in ticks["target"].events)
+    assert gs.stations["target"].reference_pos == pytest.approx([2.0, 0.0, 1.35])
