@@ -30,7 +30,7 @@ from groundstation.tui.widgets.plots import BrailleChart
 from groundstation.tui.widgets.setpoint import SetpointEntry
 
 pytestmark = pytest.mark.asyncio
-SIZE = (140, 46)
+SIZE = (120, 40)
 
 
 def screen_text(app: QuadlinkApp) -> str:
@@ -120,7 +120,7 @@ async def test_panels_show_link_vehicle_and_flight_in_ui_units() -> None:
         # vehicle: mode, LED and countdown, failsafe loud, station mode
         assert "ARMED" in text and "station goto" in text
         assert "data age telemetry 0.1 s  mocap 0.0 s" in text
-        assert "LED ● on" in text and "calibrating,  3.2 s left" in text
+        assert "LED ● on" in text and "calibrating 3.2 s" in text
         assert "FAILSAFE LEVEL_DESCEND" in text and "LINK LOST" in text
         # flight: position vs set point, attitude in degrees, pulses
         assert "0.10   -0.20    0.95" in text

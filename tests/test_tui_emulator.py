@@ -96,7 +96,7 @@ async def test_operator_flies_the_emulator_from_the_tui(rig: Rig) -> None:
 
     await rig.until("first telemetry", lambda: mode() != "", 20)
     if mode() == "CALIBRATING":
-        assert "calibrating," in screen_text(app) and "LED ● on" in screen_text(app)
+        assert "calibrating " in screen_text(app) and "LED ● on" in screen_text(app)
     await rig.until("calibration to end", lambda: mode() == "DISARMED", 20)
     text = screen_text(app)
     assert "● connected" in text and "failsafe none" in text and "DISARMED" in text

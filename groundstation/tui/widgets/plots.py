@@ -52,15 +52,17 @@ def render_chart(
     plot_w = width - LABEL_W
     if plot_w < 2 or height < 1:
         return Text("")
-    finite = [x for x in (*values, *sps) if x is not None and math.isfinite(x)]
-    if not ts or not finite:
-        return Text("\n".join(f"{label:>7} " if r == 0 else "" for r in range(height)), "dim")
+    empty = Text("\n".join(label[:1] if r == 0 else "" for r in range(height)), "dim")
+    if not ts:
+        return empty
     t_start = max(ts[0], ts[-1] - window_s)  # grows from the left until the window is full
     dots_w, dots_h = 2 * plot_w, 4 * height
     # only samples inside the window decide the range
     i0 = bisect_left(ts, t_start)
     window = [x for x in (*values[i0:], *sps[i0:]) if x is not None and math.isfinite(x)]
-    lo, hi = _y_range(window or finite, min_span)
+    if not window:
+        return empty
+    lo, hi = _y_range(window, min_span)
     scale_y = (dots_h - 1) / (hi - lo)
     scale_x = (dots_w - 1) / window_s
     meas = [0] * (plot_w * height)
@@ -98,12 +100,11 @@ def render_chart(
     trace(meas, values)
     out = Text(no_wrap=True, overflow="crop")
     for row in range(height):
-        if row == 0:
-            out.append(f"{hi:7.2f} ", "dim")
+        if row == 0:  # the axis name and the top of the range: "x  1.25 "
+            out.append(label[:1], "bold")
+            out.append(f"{hi:6.2f} ", "dim")
         elif row == height - 1:
-            out.append(f"{lo:7.2f} ", "dim")
-        elif row == 1 or height == 3:
-            out.append(f"{label:>7} ", "bold")
+            out.append(f" {lo:6.2f} ", "dim")
         else:
             out.append(" " * LABEL_W)
         run: list[str] = []

@@ -93,7 +93,7 @@ def vehicle_text(v: VehicleView) -> Text:
         t.append("  LED ", "dim")
         t.append("● on" if v.led_on else "○ off", "bold yellow" if v.led_on else "dim")
     if v.calibration_remaining_s is not None and v.calibration_remaining_s > 0:
-        t.append(f"  calibrating, {v.calibration_remaining_s:4.1f} s left", "bold yellow")
+        t.append(f"  calibrating {v.calibration_remaining_s:.1f} s", "bold yellow")
     t.append("\n  ")
     fs = (v.failsafe or "").upper()
     if v.failsafe is None:
