@@ -12,7 +12,7 @@ CORES  := groundstation/control groundstation/protocol groundstation/station.py 
           firmware_emu/autopilot_types.py firmware_emu/world.py firmware_emu/sim.py \
           firmware_emu/scenarios
 
-.PHONY: demo test lint typecheck pytest bench clean venv
+.PHONY: demo test lint typecheck pytest bench clean venv firmware
 
 venv: $(STAMP)
 
@@ -35,7 +35,10 @@ typecheck: $(STAMP)
 pytest: $(STAMP)
 	$(VENV)/bin/pytest -n 2
 
-test: lint typecheck pytest
+firmware: $(STAMP)
+	$(MAKE) -C firmware PYTHON=$(abspath $(PY))
+
+test: lint typecheck firmware pytest
 
 bench: $(STAMP)
 	$(PY) benchmarks/lockstep_speed.py
