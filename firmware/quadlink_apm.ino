@@ -42,8 +42,11 @@ void setup() {
 
 void loop() {
     uint32_t t;
-    if (!sched_poll(&t)) return;
-    float dt = (float)(t - t_prev) * 1e-6f;
+    bool drdy;
+    if (!sched_poll(&t, &drdy)) return;
+    /* integrate over the sensor's own sample period (its clock, not micros() jitter); the
+     * estimator caches its gains for a constant dt */
+    float dt = drdy ? 1.0f / (float)LOOP_HZ : (float)(t - t_prev) * 1e-6f;
     t_prev = t;
 
     QlImuSample s;

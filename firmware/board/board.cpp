@@ -24,13 +24,14 @@ void leds_set(bool a, bool b, bool c) {
     led(LED_C_BIT, c);
 }
 
-bool sched_poll(uint32_t* t_us) {
+bool sched_poll(uint32_t* t_us, bool* drdy) {
     uint32_t now = micros();
     bool ready = mpu_data_ready();
     if (!ready && now - s_last_tick < LOOP_TIMEOUT_US) return false;
     if (!ready) s_missed++;
     s_last_tick = now;
     *t_us = now;
+    *drdy = ready;
     return true;
 }
 
