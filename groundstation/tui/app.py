@@ -137,8 +137,10 @@ class QuadlinkApp(App[None], inherit_bindings=False):
                     self._plot_only(item)
             elif isinstance(item, EventRecord):
                 self.log_event(item.t, item.level, item.message)
-                if "gain schedule" in item.message:
-                    self.schedule_lines.append(f"{item.t:7.1f} s  {item.message}")
+                if item.message.startswith("gain schedule "):  # "gain schedule NAME: a -> b (why)"
+                    self.schedule_lines.append(
+                        f"{item.t:6.1f} s {item.message.removeprefix('gain schedule ')}"
+                    )
             elif isinstance(item, RequestResult):
                 self._on_result(item)
         self._show_status()
@@ -183,6 +185,13 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         snap = self.snapshot
         t = Text()
         t.append(f" {self.title} ", "bold reverse")
+        # alarms first: the bar is cut at the right on narrow terminals
+        if self._last_snapshot_wall is not None:
+            silent = self.clock() - self._last_snapshot_wall
+            if silent > SILENT_AFTER_S:
+                t.append(f" NO DATA FROM RUNTIME {silent:.1f} s ", "bold white on red")
+        if self.client_error:
+            t.append(f" {self.client_error} ", "bold white on red")
         if snap is None:
             waited = self.clock() - self._started_wall
             t.append(f"  waiting for the runtime… {waited:4.1f} s", "yellow")
@@ -196,12 +205,6 @@ class QuadlinkApp(App[None], inherit_bindings=False):
                 t.append(f" overruns {snap.hl_overruns}", "bold red")
             t.append("  scenario ", "dim")
             t.append(snap.scenario or "none", "bold cyan" if snap.scenario else "dim")
-        if self._last_snapshot_wall is not None:
-            silent = self.clock() - self._last_snapshot_wall
-            if silent > SILENT_AFTER_S:
-                t.append(f"  NO DATA FROM RUNTIME {silent:.1f} s ", "bold white on red")
-        if self.client_error:
-            t.append(f"  {self.client_error} ", "bold white on red")
         if t.plain != self._status_plain:  # fixed-size bar: repaint it, never re-layout
             self._status_plain = t.plain
             self.status_bar.update(t, layout=False)

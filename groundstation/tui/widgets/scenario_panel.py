@@ -28,8 +28,8 @@ from groundstation.tui.messages import Request
 from groundstation.tui.widgets.vehicle_column import column_id
 
 SCENARIOS = (
-    ("static-coupling", "Static coupling: both vehicles fly to a stacked pose and couple"),
-    ("intercept", "Intercept: the chaser tracks and catches the target (scheduled gains)"),
+    ("static-coupling", "both vehicles fly to a stacked pose and couple"),
+    ("intercept", "the chaser tracks and catches the target, on a gain schedule"),
 )
 TERMS = ("kp", "kd")
 
@@ -96,12 +96,11 @@ class ScenarioPanel(Vertical):
                 yield Label("SCENARIOS  (s or Esc closes)", classes="section")
                 yield Static("", id="scenario-current")
                 with Horizontal(id="scenario-buttons"):
-                    for name, _ in SCENARIOS:
-                        yield Button(f"Start {name}", id=f"start-{name}", compact=True)
-                yield Static(
-                    Text("\n".join(f"{n}: {d}" for n, d in SCENARIOS), "dim"), id="scenario-help"
-                )
-                yield Label("Gain schedule", classes="section")
+                    for name, what in SCENARIOS:
+                        button = Button(f"Start {name}", id=f"start-{name}", compact=True)
+                        button.tooltip = what
+                        yield button
+                yield Label("Gain schedule (stage switches)", classes="section")
                 yield Static("", id="schedule")
             with Vertical(id="scenario-right"):
                 yield Label("GAINS NOW", classes="section")
