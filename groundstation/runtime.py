@@ -340,7 +340,8 @@ class Runtime:
                     err = self.period.tick(now)
                     if err is not None and err > max(LATE_WARN_S, 0.25 * dt) and t >= next_late:
                         next_late = t + 1.0  # at most one such warning a second
-                        self.core.event(t, "warning", f"HL loop: a period off by {err * 1e3:.1f} ms")
+                        msg = f"HL loop: a period off by {err * 1e3:.1f} ms"
+                        self.core.event(t, "warning", msg)
                 self.core.tick(t)
                 self._write_links(t)
                 self.core.service(t)
