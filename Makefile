@@ -5,12 +5,19 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 CORES  := groundstation/control groundstation/protocol groundstation/station.py \
-          groundstation/estimation.py groundstation/mcaplog \
+          groundstation/estimation.py groundstation/mcaplog groundstation/bus.py \
+          groundstation/config.py groundstation/validation.py groundstation/runtime_stats.py \
+          groundstation/runtime_core.py groundstation/runtime_vehicle.py \
+          groundstation/flightscript.py \
           firmware_emu/dynamics.py firmware_emu/vehicles.py firmware_emu/imu.py \
           firmware_emu/autopilot.py firmware_emu/autopilot_calibration.py \
           firmware_emu/autopilot_control.py firmware_emu/autopilot_params.py \
           firmware_emu/autopilot_types.py firmware_emu/world.py firmware_emu/sim.py \
-          firmware_emu/scenarios
+          firmware_emu/scenarios firmware_emu/coupling.py firmware_emu/capture.py \
+          firmware_emu/aero.py firmware_emu/wake.py firmware_emu/impact.py \
+          firmware_emu/world_coupling.py firmware_emu/sim_coupling.py firmware_emu/rotations.py \
+          firmware_emu/link_model.py firmware_emu/firmware.py firmware_emu/sim_link.py \
+          groundstation/fleet.py groundstation/station_types.py
 
 .PHONY: demo test lint typecheck pytest bench clean venv firmware
 
