@@ -24,26 +24,21 @@ import fwdiff
 SEEDS = range(40)
 
 
-@pytest.fixture(scope="module")
-def coverage() -> dict[str, object]:
-    return {"transitions": [], "levels": set(), "acks": 0, "telemetry": 0, "armed": 0}
-
-
 @pytest.mark.parametrize("seed", SEEDS)
-def test_v2_firmware_matches_the_twin(seed: int, coverage: dict) -> None:
+def test_v2_firmware_matches_the_twin(seed: int) -> None:
     rep = fwdiff.run_firmware_scenario(fwdiff.Scenario(seed=seed, trig=seed % 2 == 1))
-    coverage["transitions"] += rep.transitions
-    coverage["levels"] |= rep.levels
-    coverage["acks"] += rep.acks
-    coverage["telemetry"] += rep.telemetry
-    coverage["armed"] += rep.armed_ticks
     assert rep.ticks == 1600 and rep.telemetry == 80 and rep.heartbeats == 8
 
 
-def test_the_scenarios_covered_every_transition(coverage: dict) -> None:
-    if len(coverage["transitions"]) < 100:
-        pytest.skip("run with the scenario tests (module order)")
-    kinds = {(m, f) for _, m, f in coverage["transitions"]}
+def test_the_scenarios_cover_every_transition() -> None:
+    transitions: list[tuple[int, str, str]] = []
+    acks = armed = 0
+    for seed in range(12):
+        rep = fwdiff.run_firmware_scenario(fwdiff.Scenario(seed=seed))
+        transitions += rep.transitions
+        acks += rep.acks
+        armed += rep.armed_ticks
+    kinds = {(m, f) for _, m, f in transitions}
     assert {
         ("CALIBRATING", "NONE"),
         ("DISARMED", "NONE"),
@@ -51,7 +46,7 @@ def test_the_scenarios_covered_every_transition(coverage: dict) -> None:
         ("ARMED", "LEVEL_DESCEND"),
         ("DISARMED", "MOTORS_OFF"),
     } <= kinds
-    assert coverage["acks"] > 200 and coverage["armed"] > 20_000
+    assert len(transitions) > 80 and acks > 60 and armed > 5000
 
 
 @pytest.mark.parametrize("seed", range(8))

@@ -71,7 +71,8 @@ def run_pair(
             ):
                 raise DivergenceError(
                     f"sequence {s} step {k}: pulses {a} vs {b} (max diff {dp:.3g} µs), "
-                    f"integrators {py.integrators_us} vs {integ}, saturated {py.saturated} vs {sat}, "
+                    f"integrators {py.integrators_us} vs {integ}, "
+                    f"saturated {py.saturated} vs {sat}, "
                     f"rate setpoint diff {dr:.3g}, command diff {du:.3g}"
                 )
             n += 1
