@@ -61,12 +61,20 @@ def _yaw45(name: str) -> Callable[[], ScenarioSpec]:
     return make
 
 
+def _calibrated(name: str, calibration_s: float) -> Callable[[], ScenarioSpec]:
+    def make() -> ScenarioSpec:
+        spec = dataclasses.replace(get_scenario(name), calibration_s=calibration_s)
+        return with_coupling(spec, trim=None)
+
+    return make
+
+
 AGGRESSIVE = GainSchedule.fixed("off-aggressive", DOCK)
 LOW = GainSchedule.fixed("off-low", LAUNCH)
 
 
 def variants(quick: bool) -> list[Variant]:
-    speeds = (0.4, 0.8, 1.2) if quick else (0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.6)
+    speeds = (0.4, 0.8, 1.2) if quick else (0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.6, 2.0, 2.5, 3.0)
     rows: list[Variant] = [(f"intercept v={v}", _intercept(v)) for v in speeds]
     rows += [(f"intercept-maneuver v={v}", _intercept(v, turn=True)) for v in speeds]
     for v in (0.4, 0.8):
@@ -89,6 +97,7 @@ def variants(quick: bool) -> list[Variant]:
         ("intercept downwash feed-forward off", _named("intercept", downwash_ff=False)),
         ("static-coupling trim off", _named("static-coupling", trim=None)),
         ("intercept trim off", _named("intercept", trim=None)),
+        ("static-coupling trim off, 40 s calibration", _calibrated("static-coupling", 40.0)),
         ("static-coupling yaw offset 45°", _yaw45("static-coupling")),
         ("intercept yaw offset 45°", _yaw45("intercept")),
     ]  # fmt: skip
@@ -112,9 +121,11 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument("--quick", action="store_true", help="fewer speeds")
+    ap.add_argument("--only", default="", help="rows whose label contains this")
     a = ap.parse_args()
     rows = variants(a.quick)
-    jobs = [(i, s, a.quick) for i in range(len(rows)) for s in range(a.seeds)]
+    keep = [i for i, (label, _) in enumerate(rows) if a.only in label]
+    jobs = [(i, s, a.quick) for i in keep for s in range(a.seeds)]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=a.workers) as ex:
         results = list(ex.map(_one, jobs, chunksize=2))
@@ -123,6 +134,8 @@ def main() -> None:
     print(f"{'variant':<46} {'ok':>6} {'capture s med/max':>18} {'miss mm max':>11}  failures")
     for i, (label, _) in enumerate(rows):
         rs = [r for r in results if r[0] == i]
+        if not rs:
+            continue
         ok = sum(r[1] for r in rs)
         cap = np.array([r[3] for r in rs], dtype=float)
         miss = np.array([r[4] for r in rs], dtype=float)
