@@ -32,6 +32,11 @@ from firmware_emu.autopilot_types import (
 from firmware_emu.imu import ImuSample
 from groundstation.protocol.messages import Command, CommandAck, CommandKind, Setpoint
 
+# Time comparisons allow for the rounding of accumulated float seconds (t + dt + dt …): without
+# it a deadline that falls exactly on a tick fires one tick late about half the time. The C
+# firmware counts integer microseconds and has no such error (found by its differential test).
+TIME_EPS_S = 1e-9
+
 __all__ = [
     "Autopilot",
     "AutopilotError",
@@ -228,10 +233,10 @@ class Autopilot:
         pr = self.params
         ref = self._t_armed if self._t_valid is None else max(self._t_valid, self._t_armed)
         silent = t - ref
-        if silent >= pr.failsafe_off_after_s:
+        if silent >= pr.failsafe_off_after_s - TIME_EPS_S:
             self.failsafe = FailsafeStage.MOTORS_OFF
             self.mode = Mode.DISARMED
-        elif silent >= pr.failsafe_descend_after_s:
+        elif silent >= pr.failsafe_descend_after_s - TIME_EPS_S:
             if self.failsafe is not FailsafeStage.LEVEL_DESCEND:
                 self.failsafe = FailsafeStage.LEVEL_DESCEND
                 self._hold_yaw = self._yaw

@@ -11,6 +11,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+_EPS_S = 1e-9  # accumulated float seconds: see autopilot.TIME_EPS_S
+
 
 class Calibration:
     """Averaging window over raw (roll, pitch, p, q, r) samples [rad, rad/s]."""
@@ -39,9 +41,9 @@ class Calibration:
 
     def add(self, t: float, raw: Sequence[float]) -> bool:
         """Offer one raw sample at ``t``; True once the window has closed and results are set."""
-        if t < self.start_s:
+        if t < self.start_s - _EPS_S:
             return False
-        if t < self.end_s:
+        if t < self.end_s - _EPS_S:
             self._sum += np.asarray(raw, dtype=float)
             self._n += 1
             return False

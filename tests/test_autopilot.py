@@ -171,13 +171,13 @@ def test_both_failsafe_stages_fire_at_their_times_after_the_last_setpoint() -> N
     t_last = t
     assert ap.step(t, level(t)) == pytest.approx((HOVER,) * 4)
     t1 = first_time(ap, t, t + 3, lambda a: a.failsafe is FailsafeStage.LEVEL_DESCEND)
-    assert t1 is not None and 0.5 <= t1 - t_last < 0.5 + DT + 1e-9
+    assert t1 is not None and 0.5 - 1e-9 <= t1 - t_last < 0.5 + DT + 1e-9
     desc = ap.params.descent_pulse_us
     assert desc < HOVER
     assert ap.status(t1).pulses_us == pytest.approx((desc,) * 4)  # level IMU: all equal
     assert ap.status(t1).armed
     t2 = first_time(ap, t1, t + 3, lambda a: a.failsafe is FailsafeStage.MOTORS_OFF)
-    assert t2 is not None and 2.0 <= t2 - t_last < 2.0 + DT + 1e-9
+    assert t2 is not None and 2.0 - 1e-9 <= t2 - t_last < 2.0 + DT + 1e-9
     s = ap.status(t2)
     assert s.mode is Mode.DISARMED and not s.armed
     assert s.pulses_us == (1000.0,) * 4
@@ -200,7 +200,7 @@ def test_new_setpoint_recovers_from_level_and_descend() -> None:
     assert np.mean(out) == pytest.approx(HOVER)  # collective back (the I term still holds roll)
     # The timer restarts from the new setpoint.
     t2 = first_time(ap, t1, t1 + 1, lambda a: a.failsafe is FailsafeStage.LEVEL_DESCEND)
-    assert t2 is not None and 0.5 <= t2 - t1 < 0.5 + DT + 1e-9
+    assert t2 is not None and 0.5 - 1e-9 <= t2 - t1 < 0.5 + DT + 1e-9
 
 
 def test_failsafe_counts_from_arming_and_never_adds_thrust() -> None:
@@ -212,7 +212,7 @@ def test_failsafe_counts_from_arming_and_never_adds_thrust() -> None:
     assert t1 is not None and 0.5 <= t1 - t_arm < 0.5 + DT + 1e-9
     assert ap.status(t1).pulses_us == pytest.approx((1100.0,) * 4)  # idle, not the descent pulse
     t2 = first_time(ap, t1, t_arm + 3, lambda a: a.failsafe is FailsafeStage.MOTORS_OFF)
-    assert t2 is not None and 2.0 <= t2 - t_arm < 2.0 + DT + 1e-9
+    assert t2 is not None and 2.0 - 1e-9 <= t2 - t_arm < 2.0 + DT + 1e-9
 
 
 def test_failsafe_times_are_configurable() -> None:

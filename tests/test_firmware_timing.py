@@ -15,15 +15,13 @@ Fix for the twin (lead): compare times with a tolerance, as Firmware.outgoing al
   ``t < self.start_s - 1e-9`` and ``t < self.end_s`` -> ``t < self.end_s - 1e-9``;
 - optionally firmware_emu/world.py, World.step: ``self.t = t + dt`` -> ``self.t = self._k * dt``
   after incrementing ``_k`` (no accumulated drift at all).
-The xfail test below then passes (it is strict: it will report when the fix lands).
+The test below failed before the fix (it was a strict xfail) and passes with it.
 """
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
-
-import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "firmware" / "host"))
 
@@ -98,12 +96,6 @@ def test_the_world_clock_really_produces_such_ties() -> None:
     assert len(K_LATE) > 20  # about half of all starting ticks
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="twin compares accumulated float seconds without tolerance: its failsafe starts one "
-    "tick late at exact boundaries (fix: firmware_emu/autopilot.py _update_failsafe, see module "
-    "docstring)",
-)
 def test_twin_and_c_enter_the_failsafe_at_the_same_tick_on_the_world_clock() -> None:
     ts = world_clock(1200)
     for k_last in K_LATE[:10]:
