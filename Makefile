@@ -51,4 +51,5 @@ bench: $(STAMP)
 	$(PY) benchmarks/lockstep_speed.py
 
 clean:
+	$(MAKE) -C firmware clean
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
