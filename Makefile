@@ -19,7 +19,7 @@ CORES  := groundstation/control groundstation/protocol groundstation/station.py 
           firmware_emu/link_model.py firmware_emu/firmware.py firmware_emu/sim_link.py \
           groundstation/fleet.py groundstation/station_types.py
 
-.PHONY: demo test lint typecheck pytest bench clean venv firmware
+.PHONY: demo sim test lint typecheck pytest bench clean venv firmware
 
 venv: $(STAMP)
 
@@ -29,7 +29,12 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# The operator's TUI on two emulated vehicles (ptys, 5 s calibration); q or ctrl+q quits.
 demo: $(STAMP)
+	$(VENV)/bin/groundstation --emulate --vehicles 2
+
+# Headless: a lockstep scenario, its log, CSV and figure in logs/.
+sim: $(STAMP)
 	$(VENV)/bin/firmware-emu sim point-to-point --seed 1 --out logs/demo.mcap
 
 lint: $(STAMP)
