@@ -20,6 +20,7 @@ from groundstation.bus import (
     SetGains,
     SetTarget,
     Shutdown,
+    Snapshot,
     StartScenario,
     UiRequest,
     VehicleAction,
@@ -38,7 +39,7 @@ def screen_text(app: QuadlinkApp) -> str:
     return "\n".join(strip.text for strip in app.screen._compositor.render_strips())
 
 
-def two(t: float = 1.0, **kw1: object) -> object:
+def two(t: float = 1.0, **kw1: object) -> Snapshot:
     return snapshot(t, view("quad1", **kw1), view("quad2", link=link(url="/dev/pts/8")))
 
 

@@ -9,7 +9,7 @@ from rich.table import Table
 from rich.text import Text
 from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
-from textual.containers import Vertical
+from textual.containers import VerticalScroll
 from textual.screen import ModalScreen
 from textual.widgets import Footer, Static
 
@@ -40,19 +40,18 @@ class HelpScreen(ModalScreen[None]):
         self.app_bindings = bindings
 
     def compose(self) -> ComposeResult:
-        with Vertical(id="help-box"):
+        with VerticalScroll(id="help-box"):
             yield Static(
                 Text.assemble(
                     (
-                        "ctrl+k KILLS EVERY MOTOR at once, from any screen, no confirmation.",
+                        " ctrl+k KILLS EVERY MOTOR at once, from any screen, no confirmation. ",
                         "bold white on red",
                     ),
-                    "\n\nSet points are staged: type in the fields (or nudge with the keys",
-                    " below) and apply them with ",
+                    "\nSet points are staged: type them (x y z r jump into the selected",
+                    " vehicle's fields) or nudge them, then apply every vehicle's with ",
                     ("u", "bold cyan"),
-                    " or the Update button; Enter in a field applies too, Esc leaves the field. ",
-                    "Letter keys act on the selected vehicle (▶ name ◀) only while no field",
-                    " has focus.\n",
+                    ", Enter in a field, or the Update button. Esc leaves a field. Letter keys",
+                    " act on the selected vehicle (▶ name ◀), and only while no field has focus.",
                 ),
                 id="help-intro",
             )
