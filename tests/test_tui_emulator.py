@@ -16,8 +16,9 @@ from pathlib import Path
 
 import pytest
 import pytest_asyncio
+from rich.text import Text
 from textual.pilot import Pilot
-from textual.widgets import Input
+from textual.widgets import Input, Static
 
 from groundstation.bus import VehicleView
 from groundstation.config import default_vehicles
@@ -147,6 +148,36 @@ async def test_operator_flies_the_emulator_from_the_tui(rig: Rig) -> None:
     assert all(p > 1100 for p in v.pulses_us)  # flying
     text = screen_text(app)
     assert "station goto" in text and re.search(r"set point +\S+ +\S+ +1\.00", text), text
+
+    # scenarios and gains, live: the runtime's gains prefill the fields; a new kp is applied
+    # in flight and comes back in the next snapshot; a scenario it cannot run says why
+    await pilot.press("s")
+    kp_z = app.query_one("#gains-veh-quad1 #kp-z", Input)
+    await rig.until("gains prefilled", lambda: kp_z.value != "", 3)
+    snap = app.snapshot
+    assert snap is not None and float(kp_z.value) == pytest.approx(snap.gains["quad1"]["kp"][2])
+    await pilot.click("#gains-veh-quad1 #kp-x")
+    app.query_one("#gains-veh-quad1 #kp-x", Input).value = "1.25"
+    await pilot.click("#apply-veh-quad1")
+    await rig.until(
+        "new gains in the snapshot",
+        lambda: (s := app.snapshot) is not None and s.gains["quad1"]["kp"][0] == 1.25,
+        3,
+    )
+    assert "✓ gains applied" in screen_text(app)
+    await pilot.click("#start-intercept")
+    status = app.query_one("#scenario-status", Static)
+
+    def answer() -> str:
+        c = status.content
+        return c.plain if isinstance(c, Text) else str(c)
+
+    await rig.until("the runtime's answer", lambda: answer() != "", 3)
+    # started, or refused with the runtime's reason (the live runtime cannot couple yet)
+    assert answer().startswith(("✓ intercept started", "✗ intercept refused: ")), answer()
+    assert len(answer()) > len("✗ intercept refused: ")
+    await pilot.press("escape", "s")
+    assert err() < 0.3  # still flying
 
     # kill: no confirmation; motors to ≤ 1000 µs and disarmed as soon as the panel can show it
     await pilot.press("ctrl+k")

@@ -168,6 +168,8 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             self.column(req.vehicle).entry.result(req, r.ok, r.message)
         if isinstance(req, SetGains) and self.scenario_panel.vehicles:
             self.scenario_panel.gains_result(req, r.ok, r.message)
+        if isinstance(req, StartScenario) and self.scenario_panel.vehicles:
+            self.scenario_panel.scenario_result(req, r.ok, r.message)
         t = None if self.snapshot is None else self.snapshot.t
         if r.ok:
             self.log_event(

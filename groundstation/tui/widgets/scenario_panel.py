@@ -100,6 +100,7 @@ class ScenarioPanel(Vertical):
                         button = Button(f"Start {name}", id=f"start-{name}", compact=True)
                         button.tooltip = what
                         yield button
+                yield Static("", id="scenario-status")
                 yield Label("Gain schedule (stage switches)", classes="section")
                 yield Static("", id="schedule")
             with Vertical(id="scenario-right"):
@@ -166,6 +167,15 @@ class ScenarioPanel(Vertical):
             return
         status.update(Text("sent …", "yellow"))
         self.post_message(Request(SetGains(vehicle, kp, kd)))
+
+    def scenario_result(self, request: StartScenario, ok: bool, message: str) -> None:
+        status = self.query_one("#scenario-status", Static)
+        if ok:
+            status.update(
+                Text(f"✓ {request.name} started" + (f": {message}" if message else ""), "green")
+            )
+        else:
+            status.update(Text(f"✗ {request.name} refused: {message}", "bold red"))
 
     def gains_result(self, request: SetGains, ok: bool, message: str) -> None:
         status = self.query_one(f"#status-{column_id(request.vehicle)}", Static)
