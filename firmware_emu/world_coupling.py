@@ -42,7 +42,7 @@ from firmware_emu.coupling import (
     CouplingAssembly,
 )
 from firmware_emu.dynamics import N_RIGID, Plant
-from firmware_emu.rotations import euler_zyx, rotation_zyx
+from firmware_emu.rotations import euler_zyx, rot_z, rotation_zyx
 from firmware_emu.vehicles import VehicleParams
 from firmware_emu.wake import merge_wake_factors, wake_thrust_factors
 
@@ -151,11 +151,17 @@ class CoupledPair:
         y = self.plant.state
         R = rotation_zyx(float(y[6]), float(y[7]), float(y[8]))
         w = y[9:12]
+        r = m.cg_offset_m
+        Rz = rot_z(m.yaw_rad)
+        # Member.position / velocity / attitude / rates, inlined (called every LL step)
+        wxr = np.array(
+            [w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]]
+        )
         out = np.zeros(N_RIGID + 4)
-        out[0:3] = m.position(y[0:3], R)
-        out[3:6] = m.velocity(y[3:6], w, R)
-        out[6:9] = euler_zyx(m.attitude(R))
-        out[9:12] = m.rates(w)
+        out[0:3] = y[0:3] + R @ np.asarray(r)
+        out[3:6] = y[3:6] + R @ wxr
+        out[6:9] = euler_zyx(R @ Rz)
+        out[9:12] = Rz.T @ w
         if m.rotor_indices:
             out[N_RIGID:] = y[N_RIGID + np.asarray(m.rotor_indices)]
         self._cache[name] = out

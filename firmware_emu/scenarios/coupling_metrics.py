@@ -82,9 +82,9 @@ def evaluate_coupling(
         max(m[f"{n}.hl_saturated_s"], m[f"{n}.motor_saturated_s"]) for n in rec.vehicles
     )
     up, lo = rec.vehicles[cs.upper].arrays(), rec.vehicles[cs.lower].arrays()
-    before = lo["t"] < (t_cap if ok else math.inf)
+    before = (lo["t"] < (t_cap if ok else math.inf)) & (lo["t"] > 3.0)  # after take-off
     m[f"{cs.lower}.min_z_before_capture_m"] = (
-        float(np.min(lo["state"][before, 2][lo["t"][before] > 3.0])) if np.any(before) else math.nan
+        float(np.min(lo["state"][before, 2])) if np.any(before) else math.nan
     )
     crit = [
         Criterion("captured", m["captured"], 1.0, ">="),
