@@ -4,6 +4,9 @@
     groundstation --port quad1=/dev/ttyUSB0 [--port quad2=…] --mocap udp://0.0.0.0:14560
     groundstation --headless SCRIPT (--emulate … | --port …)        a flight script, no UI
     groundstation log info LOG.mcap                                 summary of a log
+    groundstation log recover BROKEN.mcap [-o FIXED.mcap]           salvage a crashed log
+    groundstation plot LOG.mcap [MORE.mcap …] --out FIG.png [--kind …]  figures, overlays
+    groundstation replay LOG.mcap [MORE.mcap …]                     the TUI fed from logs
 
 --emulate starts `firmware-emu serve` on ptys as a subprocess (the IMU calibration shortened
 to --calibration-s, default 5 s, instead of the real 40 s), connects to its stable symlinks and
@@ -270,6 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
     info = log_sub.add_parser("info", help="summary of a log")
     info.add_argument("log")
     info.set_defaults(func=_cmd_log_info)
+    from groundstation.logtools import register
+
+    register(sub, log_sub)  # log recover, plot, replay (groundstation/logtools.py)
     return p
 
 

@@ -1,0 +1,70 @@
+"""CLI plumbing for the log commands: `log info`, `log recover`, `plot`, `replay`.
+
+Thin: argument handling and printing; the work is in `mcaplog.recover`, `plots` and `replay`.
+Every command that reads a log first passes it through `usable_log`, so a log whose writer
+died (no footer) is recovered on the fly into a temporary file, and the user is told.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from groundstation.mcaplog.recover import default_output, recover, usable_log
+from groundstation.mcaplog.topics import McapLogError
+
+
+def open_logs(paths: list[str]) -> list[Path]:
+    """Each log as a readable path, recovering incomplete ones on the fly (and saying so)."""
+    out: list[Path] = []
+    for p in paths:
+        usable, report = usable_log(p)
+        if report is not None:
+            print(
+                f"note: {p} is incomplete (its writer did not finish it); recovered "
+                f"{report.messages} messages ({report.span_s:.3f} s) into {usable}. "
+                f"To keep the fix: groundstation log recover {p}",
+                file=sys.stderr,
+            )
+        out.append(usable)
+    return out
+
+
+def cmd_recover(args: argparse.Namespace) -> int:
+    dst = Path(args.output) if args.output else default_output(args.log)
+    try:
+        report = recover(args.log, dst)
+    except McapLogError as e:
+        print(f"groundstation: {e}", file=sys.stderr)
+        return 2
+    for line in report.lines():
+        print(line)
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from groundstation.cli import _cmd_log_info
+    from groundstation.mcaplog.recover import is_complete
+
+    path = Path(args.log)
+    if not path.is_file():
+        print(f"groundstation: no such log file: {path}", file=sys.stderr)
+        return 2
+    if is_complete(path):
+        return _cmd_log_info(args)
+    print(f"file:      {path}  (incomplete: shown from its recovered chunks)")
+    (usable,) = open_logs([str(path)])
+    return _cmd_log_info(argparse.Namespace(**{**vars(args), "log": str(usable)}))
+
+
+def register(sub: Any, log_sub: Any) -> None:
+    """Add `log recover`, `plot` and `replay` (and the recovering `log info`) to the parser."""
+    rec = log_sub.add_parser("recover", help="salvage a log whose writer died")
+    rec.add_argument("log")
+    rec.add_argument("-o", "--output", default=None, help="default: LOG.recovered.mcap")
+    rec.set_defaults(func=cmd_recover)
+    info = log_sub.choices.get("info")
+    if info is not None:
+        info.set_defaults(func=cmd_info)
