@@ -69,6 +69,9 @@ class Link:
         self._fd: int | None = None
         self._sock: socket.socket | None = None
         self._opened_once = False
+        # (inode, mtime) of the symlink when it last led to a pty we opened: a pty that was
+        # lost never comes back, so after a loss only a re-created symlink may be opened
+        self._pty_symlink_id: tuple[int, int] | None = None
 
     # ----------------------------------------------------------------- lifecycle
     def service(self, now: float) -> LinkEvent | None:
@@ -76,7 +79,7 @@ class Link:
         if self.port is not None or now < self._next_try:
             return None
         self._next_try = now + self.retry_s
-        stale = stale_symlink(self.url)
+        stale = stale_symlink(self.url) or self._not_replaced()
         if stale:
             self.last_error = stale
             return None
@@ -98,9 +101,34 @@ class Link:
         if self._opened_once:
             self.reconnects += 1
         self._opened_once = True
+        self._pty_symlink_id = self._symlink_id()
         self.state = CONNECTED
         self.last_error = ""
         return LinkEvent(CONNECTED, f"{self.url} opened" + self._resolved())
+
+    def _symlink_id(self) -> tuple[int, int] | None:
+        """Identity of the url's symlink if it leads to a pty, else None."""
+        try:
+            if not (self.url.startswith("/") and os.path.islink(self.url)):
+                return None
+            if not os.path.realpath(self.url).startswith("/dev/pts/"):
+                return None
+            st = os.lstat(self.url)
+        except OSError:
+            return None
+        return (st.st_ino, st.st_mtime_ns)
+
+    def _not_replaced(self) -> str:
+        """Why a lost pty's symlink may not be reopened yet ("" if it may).
+
+        The devpts node of a reused pty number does not always get a new ctime (seen here), so
+        `stale_symlink` alone can be fooled; the symlink's own identity cannot.
+        """
+        if self.state != LOST or self._pty_symlink_id is None:
+            return ""
+        if self._symlink_id() == self._pty_symlink_id:
+            return f"{self.url} is stale: the pty it led to was lost (waiting for a new symlink)"
+        return ""
 
     def _resolved(self) -> str:
         if self.url.startswith("/") and os.path.islink(self.url):
