@@ -2,7 +2,8 @@
 wake on; a misaligned approach; the CLI's MCAP, CSV and PNG with the capture in them.
 
 The 150 runs go through a pool of (at most) two processes; with the scenarios' 5 s calibration
-a run is ≈ 1 s of CPU, so the file takes ≈ 1.5 min on two free cores (measured: see the note).
+a run is ≈ 0.8 s of CPU: measured 117 s of CPU and 108 s of wall time for the 150 on two cores
+shared with other work (load average 3–4).
 """
 
 from __future__ import annotations
