@@ -203,6 +203,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--seed", type=int, default=0)
     v.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
     v.set_defaults(func=_cmd_serve)
+    from firmware_emu.replay import add_command
+
+    add_command(sub)  # firmware-emu replay LOG (firmware_emu/replay.py)
     return p
 
 

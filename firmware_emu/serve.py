@@ -172,6 +172,9 @@ def serve(opts: ServeOptions) -> int:
         print(f"{name} {p.path}{link}")
     print(f"mocap udp://{opts.mocap_host}:{opts.mocap_port} (MAVLink ATT_POS_MOCAP)")
     print(f"log {log_path}")
+    for name, fw in fws.items():
+        log.fw_setup(0.0, name, fw)
+    boundary: dict[str, tuple[bytes, bytes]] = {}  # this tick's firmware rx/reply (fw/trace)
     print("ready", flush=True)
     _warm_up(setups[0][1])
     stop = _Stop()
@@ -195,8 +198,11 @@ def serve(opts: ServeOptions) -> int:
                 reply = fw.receive(t, data) + fw.outgoing(t)
                 if reply:
                     down[name].send(t, reply)
+                boundary[name] = (data, reply)
             world.step()
             k += 1
+            for name, v in world.vehicles.items():
+                log.fw_trace(t, name, *boundary[name], v.last_imu, v.pulses_us)
             for name in fws:
                 tx = down[name].receive(world.t)
                 if tx:

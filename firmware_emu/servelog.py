@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from firmware_emu.firmware import Firmware
+from firmware_emu.imu import ImuSample
+from firmware_emu.replay import setup_payload, trace_payload
 from firmware_emu.simlog import SimLog, ns
 from groundstation.protocol.counters import ParserCounters
 
@@ -39,3 +42,14 @@ class ServeLog(SimLog):
                 "port_dropped_bytes": port_dropped,
             },
         )
+
+    def fw_setup(self, t: float, name: str, fw: Firmware) -> None:
+        """How the firmware twin was built (for `firmware-emu replay`)."""
+        self.writer.write(self.topics(name).fw_config, ns(t), setup_payload(name, fw))
+
+    def fw_trace(
+        self, t: float, name: str, rx: bytes, reply: bytes, imu: ImuSample | None, pulses: Any
+    ) -> None:
+        """The firmware boundary of one tick: bytes in (after the link model), IMU in, out."""
+        self.writer.write(self.topics(name).fw_trace, ns(t), trace_payload(t, rx, reply, imu,
+                                                                           pulses))  # fmt: skip

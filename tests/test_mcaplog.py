@@ -117,6 +117,19 @@ SAMPLES: dict[str, dict[str, Any]] = {
         "ok": False,
         "message": "z = -1.00 m is below the ground: altitude must be >= 0 m",
     },
+    "quadlink.FirmwareSetup": {
+        "vehicle": "quad1",
+        "t_boot": 0.0,
+        "firmware": {"protocol": "v2", "baud": 19200},
+        "autopilot": {"rate_hz": 200.0, "rate_p_us": [18.0, 18.0, 70.0]},
+    },
+    "quadlink.FirmwareTrace": {
+        "t": 1.005,
+        "rx": "fe0102",
+        "reply": "",
+        "imu": [1.005, 0.01, -0.02, 0.0, 0.1, 0.2, 0.3],
+        "pulses_us": [1000.0, 1000.0, 1000.0, 1000.0],
+    },
     "quadlink.LoopStats": {
         "t": 60.0,
         "rate_hz": 20.0,

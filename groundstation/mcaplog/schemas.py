@@ -295,6 +295,34 @@ _LOOP_STATS = _obj(
     description="Timing of the ground station's high-level loop since it started",
 )
 
+_FIRMWARE_SETUP = _obj(
+    {
+        "vehicle": {"type": "string"},
+        "t_boot": _num("autopilot boot time [s]"),
+        "firmware": {"type": "object", "additionalProperties": True,
+                     "description": "firmware_emu.firmware.FirmwareConfig fields"},
+        "autopilot": {"type": "object", "additionalProperties": True,
+                      "description": "firmware_emu.autopilot_params.AutopilotParams fields"},
+    },
+    title="quadlink.FirmwareSetup",
+    description="Everything needed to rebuild the firmware twin for `firmware-emu replay`",
+)  # fmt: skip
+
+_FIRMWARE_TRACE = _obj(
+    {
+        "t": _num("tick time [s]"),
+        "rx": {"type": "string", "description": "bytes given to Firmware.receive (after the "
+               "link model), lowercase hex"},
+        "reply": {"type": "string", "description": "receive() + outgoing() bytes, hex"},
+        "imu": {"type": "array", "items": {"type": "number"}, "minItems": 7, "maxItems": 7,
+                "description": "the ImuSample Autopilot.step got: t, roll, pitch, yaw, p, q, r"},
+        "pulses_us": {"type": "array", "items": {"type": "number"},
+                      "description": "what Autopilot.step returned [µs]"},
+    },
+    title="quadlink.FirmwareTrace",
+    description="The firmware boundary of one 200 Hz tick, for bit-exact regression from logs",
+)  # fmt: skip
+
 SCHEMAS: dict[str, JsonSchema] = {
     "foxglove.PoseInFrame": _POSE_IN_FRAME,
     "foxglove.Log": _LOG,
@@ -310,6 +338,8 @@ SCHEMAS: dict[str, JsonSchema] = {
     "quadlink.StationState": _STATION_STATE,
     "quadlink.OperatorRequest": _OPERATOR_REQUEST,
     "quadlink.LoopStats": _LOOP_STATS,
+    "quadlink.FirmwareSetup": _FIRMWARE_SETUP,
+    "quadlink.FirmwareTrace": _FIRMWARE_TRACE,
 }
 
 

@@ -36,6 +36,8 @@ VEHICLE_STREAMS: dict[str, str] = {
     "serial/rx": "quadlink.RawBytes",  # bytes received on the vehicle's (or station's) port
     "serial/tx": "quadlink.RawBytes",  # bytes written to it
     "station": "quadlink.StationState",  # the ground station's per-tick decision (mode, estimate)
+    "fw/config": "quadlink.FirmwareSetup",  # emulator: how the firmware twin was built (replay)
+    "fw/trace": "quadlink.FirmwareTrace",  # emulator: firmware inputs/outputs every 200 Hz tick
 }
 
 EVENTS_TOPIC = "/events"
@@ -100,6 +102,8 @@ class VehicleTopics:
     serial_rx: str
     serial_tx: str
     station: str
+    fw_config: str
+    fw_trace: str
 
     @classmethod
     def of(cls, vehicle: str) -> VehicleTopics:
