@@ -65,6 +65,39 @@ def register(sub: Any, log_sub: Any) -> None:
     rec.add_argument("log")
     rec.add_argument("-o", "--output", default=None, help="default: LOG.recovered.mcap")
     rec.set_defaults(func=cmd_recover)
+    from groundstation.plotlog import KINDS
+
+    pl = sub.add_parser("plot", help="figures from logs (several logs are overlaid)")
+    pl.add_argument("logs", nargs="+", metavar="LOG.mcap")
+    pl.add_argument("--out", required=True, help="PNG to write")
+    pl.add_argument("--kind", default="position", choices=KINDS)
+    pl.add_argument("--vehicle", action="append", default=[], help="only this vehicle")
+    pl.add_argument("--title", default="")
+    pl.add_argument("--no-events", dest="events", action="store_false", help="do not mark events")
+    pl.set_defaults(func=cmd_plot)
     info = log_sub.choices.get("info")
     if info is not None:
         info.set_defaults(func=cmd_info)
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from groundstation.mcaplog import read_messages
+    from groundstation.plotlog import all_events, figure_panels, run_data
+    from groundstation.plots import plot_panels
+
+    try:
+        paths = open_logs(args.logs)
+    except McapLogError as e:
+        print(f"groundstation: {e}", file=sys.stderr)
+        return 2
+    runs = [run_data(Path(src).stem, read_messages(p)) for src, p in zip(args.logs, paths,
+                                                                         strict=True)]  # fmt: skip
+    panels = figure_panels(args.kind, runs, args.vehicle or None)
+    title = args.title or f"{args.kind}: " + ", ".join(r.name for r in runs)
+    try:
+        out = plot_panels(panels, Path(args.out), title, all_events(runs) if args.events else [])
+    except ValueError as e:
+        print(f"groundstation: {e}", file=sys.stderr)
+        return 1
+    print(f"wrote {out}")
+    return 0
