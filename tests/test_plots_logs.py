@@ -24,8 +24,8 @@ def _log(path: Path, gain: float, *, close: bool = True) -> None:
                                    "p": 0.0, "q": 0.0, "r": 0.0})  # fmt: skip
         w.write("/quad1/motors", tn, {"t": t, "pulses_us": [1500.0 + k, 1500.0, 1500.0, 1500.0]})
         if k % 5 == 0:
-            w.write("/quad1/setpoint", tn, {"roll": 0.1, "pitch": 0.0, "yaw": 0.0,
-                                            "thrust_us": 1550.0, "yaw_mocap": 0.0, "seq": k})  # fmt: skip
+            sp = {"roll": 0.1, "pitch": 0.0, "yaw": 0.0, "thrust_us": 1550.0, "yaw_mocap": 0.0}
+            w.write("/quad1/setpoint", tn, {**sp, "seq": k})
             xyz = {"x": 0.0, "y": 0.0, "z": 1.0}
             w.write("/quad1/station", tn, {"t": t, "mode": "goto", "position_estimate": xyz,
                                            "velocity_estimate": xyz, "position_setpoint": xyz,
