@@ -25,7 +25,7 @@ FOXGLOVE: dict[str, dict[str, Any]] = {
             "position": {"x": None, "y": None, "z": None},
             "orientation": {"x": None, "y": None, "z": None, "w": None},
         },
-    },  # fmt: skip
+    },
     "foxglove.Log": {
         "timestamp": {"sec": None, "nsec": None},
         "level": None,
@@ -74,8 +74,8 @@ def test_written_file_declares_jsonschema_and_payloads_validate(tmp_path: Path) 
         r = make_reader(f)
         s = r.get_summary()
         assert s is not None
-        for schema in s.schemas.values():
-            assert schema.encoding == "jsonschema"
+        for sch in s.schemas.values():
+            assert sch.encoding == "jsonschema"
         for ch in s.channels.values():
             assert ch.message_encoding == "json"
         for schema, _, msg in r.iter_messages():
