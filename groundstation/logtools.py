@@ -75,6 +75,11 @@ def register(sub: Any, log_sub: Any) -> None:
     pl.add_argument("--title", default="")
     pl.add_argument("--no-events", dest="events", action="store_false", help="do not mark events")
     pl.set_defaults(func=cmd_plot)
+    rp = sub.add_parser("replay", help="the TUI fed from logs (several merge on one timeline)")
+    rp.add_argument("logs", nargs="+", metavar="LOG.mcap")
+    rp.add_argument("--speed", type=float, default=1.0, help="0.1 to 50 (default 1)")
+    rp.add_argument("--start", type=float, default=0.0, help="seek to this time [s]")
+    rp.set_defaults(func=cmd_replay)
     info = log_sub.choices.get("info")
     if info is not None:
         info.set_defaults(func=cmd_info)
@@ -100,4 +105,22 @@ def cmd_plot(args: argparse.Namespace) -> int:
         print(f"groundstation: {e}", file=sys.stderr)
         return 1
     print(f"wrote {out}")
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from groundstation.replay import ReplayClient, Timeline
+
+    try:
+        paths = open_logs(args.logs)
+    except McapLogError as e:
+        print(f"groundstation: {e}", file=sys.stderr)
+        return 2
+    client = ReplayClient(Timeline.from_files(paths))
+    client.set_speed(args.speed)
+    if args.start:
+        client.seek(args.start)
+    from groundstation.tui.app import run_tui
+
+    run_tui(client, title="quadlink — replay " + ", ".join(Path(p).name for p in args.logs))
     return 0

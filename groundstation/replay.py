@@ -1,0 +1,234 @@
+"""Replay MCAP logs in the TUI: a `RuntimeClient` whose Snapshots come from logs, not links.
+
+`Timeline` (pure) merges the messages of several files (the ground station's and the
+emulator's) onto one time axis and folds them into per-vehicle state; `state_at(t)` gives the
+`Snapshot` the runtime would have shown at log time t. `ReplayClient` is the thin shell: a
+replay clock (play/pause, speed 0.1×–50×, seek, jump to the next event) read from an injected
+wall clock; `poll()` returns the Snapshot at the replay time and the events passed since the
+last poll. UI requests are refused (a replay cannot fly anything), politely.
+"""
+
+from __future__ import annotations
+
+import bisect
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from groundstation.bus import (
+    EventRecord,
+    LinkView,
+    RequestResult,
+    RuntimeClient,
+    Snapshot,
+    UiRequest,
+    VehicleView,
+)
+from groundstation.mcaplog import EVENTS_TOPIC, LoggedMessage, read_messages
+
+SPEED_MIN, SPEED_MAX = 0.1, 50.0
+_LEVELS = {0: "info", 1: "info", 2: "info", 3: "warning", 4: "error", 5: "error"}
+
+
+def _xyz(d: Any) -> tuple[float, float, float]:
+    return (float(d["x"]), float(d["y"]), float(d["z"]))
+
+
+@dataclass
+class _Vehicle:
+    fields: dict[str, Any] = field(default_factory=dict)
+
+
+def _fold(v: dict[str, Any], stream: str, d: dict[str, Any]) -> None:
+    """Update one vehicle's view fields with one message of `stream`."""
+    if stream == "truth/state":
+        v["position"], v["velocity"] = _xyz(d["position"]), _xyz(d["velocity"])
+        v["yaw"] = float(d["euler"]["yaw"])
+    elif stream == "mocap/pose" and "truth" not in v:
+        p = d["pose"]["position"]
+        v["position"] = (float(p["x"]), float(p["y"]), float(p["z"]))
+    elif stream == "station":
+        v["station_mode"] = str(d["mode"])
+        v["position_sp"] = _xyz(d["position_setpoint"])
+        v["yaw_sp"] = float(d.get("yaw_setpoint") or 0.0)
+        v["velocity"] = v.get("velocity") or _xyz(d["velocity_estimate"])
+    elif stream == "setpoint":
+        v["attitude_cmd"] = (float(d["roll"]), float(d["pitch"]), float(d["yaw"]))
+        v["thrust_cmd_us"] = float(d["thrust_us"])
+    elif stream == "autopilot":
+        v["vehicle_mode"] = d.get("mode")
+        v["led_on"] = d.get("led_on")
+        v["calibration_remaining_s"] = d.get("calibration_remaining_s")
+        v["armed"] = d.get("armed")
+        fs = d.get("failsafe_stage")
+        v["failsafe"] = None if fs is None else str(fs)
+        if "attitude" in d:
+            v["attitude_reported"] = tuple(float(x) for x in d["attitude"])
+        if "pulses_us" in d:
+            v["pulses_us"] = tuple(float(x) for x in d["pulses_us"])
+    elif stream == "motors":
+        v["pulses_us"] = tuple(float(x) for x in d["pulses_us"])
+    elif stream == "link":
+        v["link"] = d
+
+
+def _view(name: str, v: dict[str, Any]) -> VehicleView:
+    ln = v.get("link", {})
+    link = LinkView(
+        url=str(ln.get("url", "replay")),
+        state=str(ln.get("state", "connected")),
+        protocol=str(ln.get("protocol", "v2")),
+        rx_frames_per_s=float(ln.get("rx_frames_per_s", 0.0)),
+        tx_frames_per_s=float(ln.get("tx_frames_per_s", 0.0)),
+        bad_frames=int(ln.get("frames_bad", 0)),
+        vehicle_bad_frames=None,
+        latency_p50_s=ln.get("latency_s"),
+        latency_p99_s=ln.get("latency_p99_s"),
+        rx_bytes_per_s=float(ln.get("rx_bytes_per_s", 0.0)),
+        tx_bytes_per_s=float(ln.get("tx_bytes_per_s", 0.0)),
+        budget_bytes_per_s=1920.0,
+    )
+    return VehicleView(
+        name=name,
+        station_mode=str(v.get("station_mode", "idle")),
+        link=link,
+        vehicle_mode=v.get("vehicle_mode"),
+        led_on=v.get("led_on"),
+        calibration_remaining_s=v.get("calibration_remaining_s"),
+        armed=v.get("armed"),
+        failsafe=v.get("failsafe"),
+        attitude_reported=v.get("attitude_reported"),
+        pulses_us=v.get("pulses_us"),
+        telemetry_age_s=None,
+        position=v.get("position"),
+        velocity=v.get("velocity"),
+        yaw=v.get("yaw"),
+        position_sp=v.get("position_sp", (0.0, 0.0, 0.0)),
+        yaw_sp=float(v.get("yaw_sp", 0.0)),
+        attitude_cmd=v.get("attitude_cmd"),
+        thrust_cmd_n=None,
+        thrust_cmd_us=v.get("thrust_cmd_us"),
+    )
+
+
+class Timeline:
+    """Messages of several logs merged by log time; state at any time by folding."""
+
+    def __init__(self, messages: Iterable[LoggedMessage], name: str = "replay") -> None:
+        self.messages = sorted(messages, key=lambda m: m.log_time_ns)
+        self.times = [m.log_time_ns / 1e9 for m in self.messages]
+        self.name = name
+        self.t0 = self.times[0] if self.times else 0.0
+        self.t_end = self.times[-1] if self.times else 0.0
+        self.events = [(m.log_time_ns / 1e9, m) for m in self.messages if m.topic == EVENTS_TOPIC]
+        self.vehicles = sorted(
+            {m.topic.split("/")[1] for m in self.messages if m.topic.count("/") >= 2}
+            - {"runtime", "scenario"}
+        )
+        self._cache: tuple[int, dict[str, dict[str, Any]]] = (0, {})
+
+    @classmethod
+    def from_files(cls, paths: Sequence[str | Path]) -> Timeline:
+        msgs: list[LoggedMessage] = []
+        for p in paths:
+            msgs.extend(read_messages(p))
+        return cls(msgs, ", ".join(Path(p).name for p in paths))
+
+    def _state(self, t: float) -> dict[str, dict[str, Any]]:
+        k = bisect.bisect_right(self.times, t)
+        start, cached = self._cache
+        if k < start:  # went back: fold from the beginning
+            start, cached = 0, {}
+        state = {n: dict(v) for n, v in cached.items()}
+        for m in self.messages[start:k]:
+            parts = m.topic.split("/", 2)
+            if len(parts) == 3 and parts[1] in self.vehicles:
+                v = state.setdefault(parts[1], {})
+                if parts[2] == "truth/state":
+                    v["truth"] = True
+                _fold(v, parts[2], m.data)
+        self._cache = (k, state)
+        return state
+
+    def snapshot(self, t: float) -> Snapshot:
+        state = self._state(t)
+        views = tuple(_view(n, state.get(n, {})) for n in self.vehicles)
+        return Snapshot(t=t - self.t0, vehicles=views, hl_rate_hz=20.0, log_path=self.name)
+
+    def events_between(self, t_a: float, t_b: float) -> list[EventRecord]:
+        out = []
+        for te, m in self.events:
+            if t_a < te <= t_b:
+                level = _LEVELS.get(int(m.data.get("level", 2)), "info")
+                out.append(EventRecord(te - self.t0, level, str(m.data.get("message", ""))))
+        return out
+
+    def next_event(self, t: float) -> float | None:
+        return next((te for te, _ in self.events if te > t + 1e-9), None)
+
+
+class ReplayClient(RuntimeClient):
+    """The TUI's handle on a replay: a replay clock over a `Timeline`."""
+
+    def __init__(self, timeline: Timeline, clock: Callable[[], float] = time.monotonic) -> None:
+        self.timeline = timeline
+        self._clock = clock
+        self.t = timeline.t0  # replay time (log time) [s]
+        self.speed = 1.0
+        self.playing = True
+        self._wall = clock()
+        self._emitted_t = timeline.t0 - 1e-9
+        self._replies: list[RequestResult] = []
+
+    def _advance(self) -> None:
+        now = self._clock()
+        if self.playing:
+            self.t = min(self.timeline.t_end, self.t + (now - self._wall) * self.speed)
+        self._wall = now
+
+    def play(self, playing: bool = True) -> None:
+        self._advance()
+        self.playing = playing
+
+    def toggle(self) -> None:
+        self.play(not self.playing)
+
+    def set_speed(self, speed: float) -> None:
+        self._advance()
+        self.speed = min(SPEED_MAX, max(SPEED_MIN, speed))
+
+    def seek(self, t_rel: float) -> None:
+        """Jump to `t_rel` seconds after the start of the log."""
+        self._advance()
+        self.t = min(self.timeline.t_end, max(self.timeline.t0, self.timeline.t0 + t_rel))
+        self._emitted_t = self.t
+
+    def next_event(self) -> bool:
+        te = self.timeline.next_event(self.t)
+        if te is None:
+            return False
+        self._advance()
+        self._emitted_t = te - 1e-9  # emit that event
+        self.t = te
+        return True
+
+    def send(self, request: UiRequest) -> None:
+        self._replies.append(RequestResult(request, False, "replay: logs cannot be commanded"))
+
+    def poll(self) -> list[Snapshot | EventRecord | RequestResult]:
+        self._advance()
+        items: list[Snapshot | EventRecord | RequestResult] = []
+        items.extend(self.timeline.events_between(self._emitted_t, self.t))
+        self._emitted_t = max(self._emitted_t, self.t)
+        items.extend(self._replies)
+        self._replies.clear()
+        items.append(self.timeline.snapshot(self.t))
+        return items
+
+    def close(self) -> None:
+        pass
+
+
+__all__ = ["SPEED_MAX", "SPEED_MIN", "ReplayClient", "Timeline"]
