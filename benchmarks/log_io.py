@@ -26,14 +26,15 @@ def write_log(path: Path, minutes: float) -> int:
             sim[0] = t
             tn = round(t * 1e9)
             for v in ("quad1", "quad2"):
-                w.write(f"/{v}/fw/trace", tn, {"t": t, "rx": "", "reply": "",
-                        "imu": [t, 0.01, 0.02, 0.0, 0.1, 0.2, 0.3], "pulses_us": [1500.0] * 4})  # fmt: skip
+                imu = [t, 0.01, 0.02, 0.0, 0.1, 0.2, 0.3]
+                tr = {"t": t, "rx": "", "reply": "", "imu": imu, "pulses_us": [1500.0] * 4}
+                w.write(f"/{v}/fw/trace", tn, tr)
                 n += 1
                 if k % 2 == 0:  # 100 Hz truth, imu, motors
                     p = (0.1, 0.2, 1.0 + 1e-3 * k)
                     w.write(f"/{v}/truth/pose", tn, pose_in_frame(tn, p, 0.0, 0.0, 0.0))
-                    w.write(f"/{v}/truth/state", tn, vehicle_state(t, p, (0, 0, 0), (0, 0, 0),
-                                                                   (0, 0, 0), [800.0] * 4))  # fmt: skip
+                    st = vehicle_state(t, p, (0, 0, 0), (0, 0, 0), (0, 0, 0), [800.0] * 4)
+                    w.write(f"/{v}/truth/state", tn, st)
                     w.write(f"/{v}/imu", tn, {"t": t, "roll": 0.0, "pitch": 0.0, "yaw": 0.0,
                                               "p": 0.0, "q": 0.0, "r": 0.0})  # fmt: skip
                     w.write(f"/{v}/motors", tn, {"t": t, "pulses_us": [1500.0] * 4})
@@ -66,8 +67,8 @@ def main() -> None:
     print(f"open + index (summary, {len(s.chunk_indexes)} chunks): {t_open * 1e3:.1f} ms")
     mid = (s.statistics.message_start_time + s.statistics.message_end_time) // 2  # type: ignore[union-attr]
     t0 = time.perf_counter()
-    it = r.iter_messages(start_time=mid)
-    _, ch, msg = next(it)
+    it = r.iter_messages(starting_at=mid)
+    _, _, msg = next(it)
     json.loads(msg.data)
     t_seek = time.perf_counter() - t0
     print(f"seek to the middle ({mid / 1e9:.0f} s) and decode the first message: "
