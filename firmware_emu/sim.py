@@ -1,4 +1,4 @@
-"""Lockstep runner: World + ground-station ticks + command delay line, in one process.
+"""Lockstep runner: World + ground-station ticks + each vehicle's wire and radio, in one process.
 
 Deterministic and seeded (one `numpy.random.Generator` for everything), faster than real
 time. Timeline of a run: t = 0 boot (vehicles at rest on the ground, IMUs settling, LEDs on),
@@ -12,7 +12,6 @@ Rates: HL 20 Hz (scenario), LL 200 Hz, plant 1 kHz, log 100 Hz, autopilot status
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +29,7 @@ from firmware_emu.scenarios.base import (
     VehicleRecord,
 )
 from firmware_emu.sim_coupling import coupling_plan, station_config, world_coupling
+from firmware_emu.sim_link import VehicleLink
 from firmware_emu.simlog import SimLog
 from firmware_emu.vehicles import VehicleParams
 from firmware_emu.world import World, WorldConfig
@@ -39,7 +39,7 @@ from groundstation.control.pd import PDGains
 from groundstation.control.thrust_map import ThrustMap
 from groundstation.fleet import GroundStation
 from groundstation.mocap import MocapFrame
-from groundstation.protocol.messages import Command, CommandKind, Setpoint
+from groundstation.protocol.messages import Command, CommandAck, CommandKind
 from groundstation.station import VehicleStation
 
 ARM_TIMEOUT_S = 20.0  # after the calibration delay, give up arming [s]
@@ -69,27 +69,6 @@ def hl_params_for(vehicle: VehicleParams, gains: PDGains) -> HLParams:
     return HLParams(gains=gains, mass_kg=vehicle.mass_kg, thrust_map=tmap, limits=Limits())
 
 
-class DelayLine:
-    """Messages to one autopilot, delivered in order after a sampled latency."""
-
-    def __init__(self, spec: ScenarioSpec, rng: np.random.Generator) -> None:
-        self.model = spec.latency
-        self.rng = rng
-        self.queue: deque[tuple[float, Setpoint | Command]] = deque()
-        self._last = -math.inf
-
-    def send(self, t: float, msg: Setpoint | Command) -> None:
-        due = max(self._last, t + self.model.sample(self.rng))
-        self._last = due
-        self.queue.append((due, msg))
-
-    def deliver(self, t: float) -> list[Setpoint | Command]:
-        out = []
-        while self.queue and self.queue[0][0] <= t + 1e-12:
-            out.append(self.queue.popleft()[1])
-        return out
-
-
 @dataclass
 class SimRun:
     spec: ScenarioSpec
@@ -117,7 +96,7 @@ def run_scenario(
         coupling=None if cs is None else world_coupling(cs),
     )
     stations: dict[str, VehicleStation] = {}
-    links: dict[str, DelayLine] = {}
+    links: dict[str, VehicleLink] = {}
     rec = Recording()
     for vs in spec.vehicles:
         overrides = (
@@ -131,7 +110,7 @@ def run_scenario(
         stations[vs.name] = VehicleStation(
             vs.name, hl_params_for(v.params, vs.gains or spec.gains), st_cfg
         )
-        links[vs.name] = DelayLine(spec, rng)
+        links[vs.name] = VehicleLink(v.autopilot, spec.link, rng.spawn(1)[0])
         rec.vehicles[vs.name] = VehicleRecord()
     gs = GroundStation(stations)
     plan = None
@@ -200,21 +179,17 @@ def run_scenario(
                 vr.hl_saturated.append(bool(sat))
                 if log is not None:
                     log.hl_tick(t, name, frames[name], tick)
-        # -- links deliver; the autopilots act on what arrived --------------------------
+        # -- links: bytes through the radio model into each firmware twin's parser ---------
         for name, link in links.items():
-            ap = world.vehicles[name].autopilot
-            for msg in link.deliver(t):
-                if isinstance(msg, Command):
-                    ack = ap.handle_command(t, msg)
+            for msg in link.tick(t):
+                if isinstance(msg, CommandAck):
                     event(
                         t,
-                        f"{name}: {msg.kind.name} {'accepted' if ack.accepted else 'refused'}"
-                        + (f" ({ack.reason})" if ack.reason else ""),
+                        f"{name}: {msg.kind.name} {'accepted' if msg.accepted else 'refused'}"
+                        + (f" ({msg.reason})" if msg.reason else ""),
                     )
-                    if ack.accepted and msg.kind is CommandKind.ARM:
+                    if msg.accepted and msg.kind is CommandKind.ARM:
                         armed.add(name)
-                else:
-                    ap.handle_setpoint(t, msg)
         # -- preflight: arm each vehicle once its calibration is done -------------------
         if t_flight is None:
             for name, v in world.vehicles.items():

@@ -49,7 +49,8 @@ def test_coupling_scenario_succeeds_over_50_seeds(name: str) -> None:
         assert m["captured"] == 1.0 and m["failed_attempts"] == 0.0
         assert m["miss_at_capture_mm"] < 15.1  # inside the envelope's lateral limit
         assert m["rel_speed_at_capture_m_s"] < 1.27  # under the bounce limit
-        assert 0.0 < m["detection_delay_s"] < 0.5  # the ground station sees it from mocap
+        # the ground station sees it from mocap (≈0.5 s, a little more over the radio link)
+        assert 0.0 < m["detection_delay_s"] < 0.75
 
 
 def test_misaligned_approach_is_refused_at_contact_and_reported() -> None:

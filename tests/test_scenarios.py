@@ -55,3 +55,21 @@ def test_no_flight_without_calibration_finishing() -> None:
 def test_ideal_imu_flies_the_same_scenarios() -> None:
     spec = dataclasses.replace(get_scenario("point-to-point"), imu=ImuParams.ideal())
     assert run_scenario(spec, SimConfig(seed=0)).result.passed
+
+
+def test_thesis_v1_wire_flies_but_its_whole_degrees_cost_precision() -> None:
+    """Point to point over the thesis's packet (whole degrees) and over v2 (0.01°)."""
+    from firmware_emu.sim_link import LinkSetup
+
+    steady = {}
+    for proto in ("v1", "v2"):
+        spec = dataclasses.replace(
+            get_scenario("point-to-point"), link=LinkSetup(proto, "node-to-node")
+        )
+        errs = []
+        for seed in range(3):
+            r = run_scenario(spec, SimConfig(seed=seed)).result
+            assert r.passed, r.report()
+            errs.append(r.metrics["quad1.max_steady_error_m"])
+        steady[proto] = float(np.mean(errs))
+    assert steady["v1"] > 1.5 * steady["v2"]

@@ -11,6 +11,7 @@ import numpy as np
 
 from firmware_emu.imu import ImuParams
 from firmware_emu.scenarios.metrics import Criterion
+from firmware_emu.sim_link import LinkSetup
 from firmware_emu.vehicles import HORC250, VehicleParams
 from groundstation.control.intercept import InterceptParams
 from groundstation.control.pd import PDGains
@@ -47,22 +48,6 @@ class Push:
     vehicle: str
     force_n: tuple[float, float, float]
     duration_s: float = 0.1
-
-
-@dataclass(frozen=True)
-class LatencyModel:
-    """A plain delay line for commands: delay = mean ± uniform jitter [s], order kept.
-
-    Stand-in for the XBee link model of the protocol issue.
-    """
-
-    mean_s: float = 0.0
-    jitter_s: float = 0.0
-
-    def sample(self, rng: np.random.Generator) -> float:
-        if self.jitter_s <= 0.0:
-            return self.mean_s
-        return max(0.0, self.mean_s + float(rng.uniform(-self.jitter_s, self.jitter_s)))
 
 
 @dataclass(frozen=True)
@@ -169,7 +154,7 @@ class ScenarioSpec:
     flight_s: float  # flight duration after all vehicles are armed [s]
     evaluate: Evaluator
     pushes: tuple[Push, ...] = ()
-    latency: LatencyModel = field(default_factory=LatencyModel)
+    link: LinkSetup = field(default_factory=LinkSetup)  # wire and radio of every vehicle
     gains: PDGains = field(default_factory=lambda: PDGains(kp=(2.0, 2.0, 2.0), kd=(1.7, 1.7, 2.4)))
     hl_rate_hz: float = 20.0
     imu: ImuParams = field(default_factory=ImuParams)

@@ -9,7 +9,6 @@ import numpy as np
 
 from firmware_emu.dynamics import PHI, THETA
 from firmware_emu.scenarios.base import (
-    LatencyModel,
     Push,
     Recording,
     ScenarioSpec,
@@ -17,6 +16,7 @@ from firmware_emu.scenarios.base import (
     Waypoint,
 )
 from firmware_emu.scenarios.metrics import Criterion, fraction_true, recovery_time, step_metrics
+from firmware_emu.sim_link import LinkSetup
 
 HOVER_Z = 1.0  # [m]
 BAND_M = 0.05  # settling band [m]
@@ -62,7 +62,7 @@ def _eval_hover(rec: Recording, spec: ScenarioSpec) -> tuple[list[Criterion], di
     return crit, m
 
 
-def hover(latency: LatencyModel | None = None, name: str = "hover") -> ScenarioSpec:
+def hover(link: LinkSetup | None = None, name: str = "hover") -> ScenarioSpec:
     return ScenarioSpec(
         name=name,
         description="take off to 1 m and hold for 20 s",
@@ -70,14 +70,14 @@ def hover(latency: LatencyModel | None = None, name: str = "hover") -> ScenarioS
         waypoints=(Waypoint(0.0, "quad1", (0.0, 0.0, HOVER_Z)),),
         flight_s=28.0,
         evaluate=_eval_hover,
-        latency=latency or LatencyModel(),
+        link=link or LinkSetup(),
         figure="",
     )
 
 
 def broadcast_latency() -> ScenarioSpec:
     """The hover with XBee broadcast mode's ~1 s variable latency (thesis §4.2.1)."""
-    spec = hover(LatencyModel(mean_s=1.0, jitter_s=0.3), name="broadcast-latency")
+    spec = hover(LinkSetup("v2", "broadcast"), name="broadcast-latency")
     return replace(spec, description="hover with ~1 s variable command latency (XBee broadcast)")
 
 
