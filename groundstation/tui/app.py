@@ -16,7 +16,7 @@ from typing import Any, ClassVar
 from rich.text import Text
 from textual import on
 from textual.app import App, ComposeResult
-from textual.binding import Binding, BindingType
+from textual.binding import Binding, BindingsMap, BindingType
 from textual.containers import Horizontal
 from textual.reactive import reactive
 from textual.widgets import Button, Footer, Static
@@ -33,14 +33,23 @@ from groundstation.bus import (
     UiRequest,
     VehicleAction,
 )
-from groundstation.tui.bindings import ALWAYS, BINDINGS, NUDGE_M, NUDGE_YAW_DEG
+from groundstation.tui.bindings import (
+    ALWAYS,
+    BINDINGS,
+    NUDGE_M,
+    NUDGE_YAW_DEG,
+    replay_bindings,
+)
 from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected
+from groundstation.tui.replay_controls import ReplayControls, clamp_speed
 from groundstation.tui.widgets.event_log import EventLog
 from groundstation.tui.widgets.help_screen import HelpScreen
+from groundstation.tui.widgets.replay_bar import ReplayBar
 from groundstation.tui.widgets.scenario_panel import ScenarioPanel
 from groundstation.tui.widgets.vehicle_column import VehicleColumn, column_id
 
 SILENT_AFTER_S = 1.0  # no snapshot for this long: the header says so, loudly
+REPLAY_REFUSAL = "replay: logs cannot be commanded"
 
 
 class QuadlinkApp(App[None], inherit_bindings=False):
@@ -73,6 +82,12 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         self._last_snapshot_wall: float | None = None
         self._status_plain = ""
         self._started_wall = self.clock()
+        # a replay (ReplayClient or alike): replay bar and keys; live-only keys refuse
+        self.replay: ReplayControls | None = client if isinstance(client, ReplayControls) else None
+        self.help_bindings = list(BINDINGS)
+        if self.replay is not None:
+            self.help_bindings = list(replay_bindings())
+            self._bindings = BindingsMap(self.help_bindings)
 
     # ------------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
@@ -88,7 +103,12 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             kill = Button("KILL ALL  ctrl+k", id="kill", variant="error", compact=True)
             for button in (update, kill):
                 button.can_focus = False
+                button.display = self.replay is None  # a replay cannot fly anything
                 yield button
+        self.replay_bar: ReplayBar | None = None
+        if self.replay is not None:
+            self.replay_bar = ReplayBar(self.replay, id="replay-bar")
+            yield self.replay_bar
         yield self.vehicles_box
         yield self.scenario_panel
         yield self.event_log
@@ -144,6 +164,8 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             elif isinstance(item, RequestResult):
                 self._on_result(item)
         self._show_status()
+        if self.replay_bar is not None:
+            self.replay_bar.refresh_from_client()
 
     async def _on_snapshot(self, snap: Snapshot) -> None:
         self._last_snapshot_wall = self.clock()
@@ -225,6 +247,10 @@ class QuadlinkApp(App[None], inherit_bindings=False):
     # ------------------------------------------------------------------ requests up
     def send(self, request: UiRequest) -> None:
         t = None if self.snapshot is None else self.snapshot.t
+        if self.replay is not None:  # never sent: say so here, whatever path it came by
+            if not isinstance(request, Shutdown):
+                self.log_event(t, "warning", f"REFUSED {describe(request)}: {REPLAY_REFUSAL}")
+            return
         try:
             self.client.send(request)
         except Exception as e:
@@ -305,8 +331,40 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         if isinstance(self.screen, HelpScreen):
             self.pop_screen()
             return
-        bindings = [b for b in self.BINDINGS if isinstance(b, Binding)]
+        bindings = [b for b in self.help_bindings if isinstance(b, Binding)]
         self.push_screen(HelpScreen(bindings))
+
+    # ------------------------------------------------------------------ replay
+    async def _replay_did(self, what: str | None = None) -> None:
+        """After a replay key: log what it did, show the new replay time at once."""
+        if what is not None:
+            self.log_event(None, "op", what)
+        await self._poll()
+
+    async def action_replay_toggle(self) -> None:
+        if self.replay is not None:
+            self.replay.toggle()
+            await self._replay_did("replay " + ("playing" if self.replay.playing else "paused"))
+
+    async def action_replay_speed(self, factor: float) -> None:
+        if self.replay is not None:
+            self.replay.set_speed(clamp_speed(self.replay.speed * factor))
+            await self._replay_did(f"replay speed {self.replay.speed:g}×")
+
+    async def action_replay_seek(self, dt: float) -> None:
+        if self.replay is not None:
+            rc = self.replay
+            rc.seek(rc.t - rc.timeline.t0 + dt)
+            await self._replay_did()
+
+    async def action_replay_next_event(self) -> None:
+        if self.replay is not None:
+            if not self.replay.next_event():
+                self.log_event(None, "info", "replay: no further event in the log")
+            await self._replay_did()
+
+    def action_refuse_live(self, binding_id: str) -> None:
+        self.log_event(None, "warning", f"REFUSED {binding_id}: {REPLAY_REFUSAL} (live only)")
 
     async def action_scenarios(self) -> None:
         if self.scenario_panel.display:

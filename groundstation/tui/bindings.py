@@ -69,6 +69,13 @@ _TABLE: tuple[tuple[str, str, str, str, bool, str], ...] = (
 # fmt: on
 PRIORITY = {"kill", "quit", "edit-x", "edit-y", "edit-z", "edit-yaw"}
 ALWAYS = {"kill", "kill-k", "quit", "help"}  # also while the help screen is up
+# what a replay cannot do: these keys are hidden in replay and say why when pressed
+LIVE_ONLY = {
+    "kill", "kill-k", "arm", "disarm", "hold", "land", "land-all", "calibrate", "idle",
+    "edit-x", "edit-y", "edit-z", "edit-yaw", "update-setpoints", "scenarios",
+    "nudge-x-minus", "nudge-x-plus", "nudge-y-plus", "nudge-y-minus", "nudge-z-plus",
+    "nudge-z-minus", "nudge-yaw-minus", "nudge-yaw-plus",
+}  # fmt: skip
 
 EDIT = Binding.Group("Edit", compact=True)
 
@@ -88,3 +95,50 @@ BINDINGS: tuple[Binding, ...] = (
     ),
     Binding("ctrl+c", "help_quit", show=False, system=True),
 )
+
+# replay mode (`groundstation replay`): keys free of the live table's, so no live key changes
+# meaning; [ and ] stay the (refused) yaw nudges, the arrows the (refused) x/y nudges
+SEEK_S = 10.0  # , and . [s]
+SEEK_FINE_S = 1.0  # shift+left / shift+right [s]
+# fmt: off
+_REPLAY_TABLE: tuple[tuple[str, str, str, str, bool, str], ...] = (
+    ("space", "replay_toggle", "Play/pause", "replay-play-pause", True, "play / pause the replay"),
+    ("less_than_sign", "replay_speed(0.5)", "Slower", "replay-slower", True,
+     "replay speed ÷ 2 (not below 0.1×)"),
+    ("greater_than_sign", "replay_speed(2.0)", "Faster", "replay-faster", True,
+     "replay speed × 2 (not above 50×)"),
+    ("comma", f"replay_seek({-SEEK_S})", f"−{SEEK_S:g} s", "replay-back", True,
+     f"seek back {SEEK_S:g} s"),
+    ("full_stop", f"replay_seek({SEEK_S})", f"+{SEEK_S:g} s", "replay-forward", True,
+     f"seek forward {SEEK_S:g} s"),
+    ("shift+left", f"replay_seek({-SEEK_FINE_S})", f"−{SEEK_FINE_S:g} s", "replay-back-fine",
+     False, f"seek back {SEEK_FINE_S:g} s"),
+    ("shift+right", f"replay_seek({SEEK_FINE_S})", f"+{SEEK_FINE_S:g} s", "replay-forward-fine",
+     False, f"seek forward {SEEK_FINE_S:g} s"),
+    ("n", "replay_next_event", "Next event", "replay-next-event", True,
+     "jump to the next logged event (coupling, failsafe, mode change, …)"),
+)
+# fmt: on
+
+
+def replay_bindings() -> tuple[Binding, ...]:
+    """The replay keys first, then the live table: live-only keys hidden, and they refuse."""
+    replay = tuple(
+        Binding(key, action, label, show=show, id=bid, tooltip=does)
+        for key, action, label, bid, show, does in _REPLAY_TABLE
+    )
+    live = tuple(
+        Binding(
+            b.key,
+            f"refuse_live({b.id!r})",
+            b.description,
+            show=False,
+            id=b.id,
+            tooltip=f"live only, refused in replay: {b.tooltip}",
+            priority=b.id in {"kill"},
+        )
+        if b.id in LIVE_ONLY
+        else b
+        for b in BINDINGS
+    )
+    return (*replay, *live)
