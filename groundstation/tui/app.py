@@ -335,33 +335,35 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         self.push_screen(HelpScreen(bindings))
 
     # ------------------------------------------------------------------ replay
-    async def _replay_did(self, what: str | None = None) -> None:
-        """After a replay key: log what it did, show the new replay time at once."""
+    def _replay_did(self, what: str | None = None) -> None:
+        """After a replay key: log what it did and repaint the bar at once; the panels follow
+        at the next poll (not polled here: two polls at once could both remount the columns)."""
         if what is not None:
             self.log_event(None, "op", what)
-        await self._poll()
+        if self.replay_bar is not None:
+            self.replay_bar.refresh_from_client()
 
-    async def action_replay_toggle(self) -> None:
+    def action_replay_toggle(self) -> None:
         if self.replay is not None:
             self.replay.toggle()
-            await self._replay_did("replay " + ("playing" if self.replay.playing else "paused"))
+            self._replay_did("replay " + ("playing" if self.replay.playing else "paused"))
 
-    async def action_replay_speed(self, factor: float) -> None:
+    def action_replay_speed(self, factor: float) -> None:
         if self.replay is not None:
             self.replay.set_speed(clamp_speed(self.replay.speed * factor))
-            await self._replay_did(f"replay speed {self.replay.speed:g}×")
+            self._replay_did(f"replay speed {self.replay.speed:g}×")
 
-    async def action_replay_seek(self, dt: float) -> None:
+    def action_replay_seek(self, dt: float) -> None:
         if self.replay is not None:
             rc = self.replay
             rc.seek(rc.t - rc.timeline.t0 + dt)
-            await self._replay_did()
+            self._replay_did()
 
-    async def action_replay_next_event(self) -> None:
+    def action_replay_next_event(self) -> None:
         if self.replay is not None:
             if not self.replay.next_event():
                 self.log_event(None, "info", "replay: no further event in the log")
-            await self._replay_did()
+            self._replay_did()
 
     def action_refuse_live(self, binding_id: str) -> None:
         self.log_event(None, "warning", f"REFUSED {binding_id}: {REPLAY_REFUSAL} (live only)")
