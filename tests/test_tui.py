@@ -107,7 +107,9 @@ async def test_panels_show_link_vehicle_and_flight_in_ui_units() -> None:
     )
     snap = snapshot(2.0, v1, v2, scenario="intercept", hl_overruns=3, log_path="logs/gs-1.mcap")
     client = ScriptedClient([snap])
-    app = QuadlinkApp(client)
+    # a frozen wall clock: on a loaded machine the settle can outlast the 1 s no-data alarm,
+    # which (rightly) takes the front of the header; that alarm has its own test
+    app = QuadlinkApp(client, clock=lambda: 100.0)
     async with app.run_test(size=SIZE) as pilot:
         await settle(pilot)
         text = screen_text(app)

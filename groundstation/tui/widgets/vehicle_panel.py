@@ -13,6 +13,7 @@ import math
 from rich.text import Span, Text
 from textual.app import ComposeResult
 from textual.containers import Vertical
+from textual.css.query import NoMatches
 from textual.reactive import reactive
 from textual.widgets import Static
 
@@ -218,10 +219,22 @@ class VehiclePanel(Vertical):
         self.set_class(selected, "-selected")
         self.border_title = f"▶ {self.vehicle} ◀" if selected else self.vehicle
 
+    def on_mount(self) -> None:
+        # a view that came down before the sections were composed is shown once they are
+        self.call_after_refresh(self._refresh_view)
+
+    def _refresh_view(self) -> None:
+        if self.view is not None:
+            self.watch_view(self.view)
+
     def watch_view(self, v: VehicleView | None) -> None:
         if v is None:
             return
-        self.query_one(".link", Section).show(link_text(v.link, v.telemetry_age_s, v.mocap_age_s))
+        try:
+            link = self.query_one(".link", Section)
+        except NoMatches:  # not composed yet (a snapshot raced the mount): on_mount shows it
+            return
+        link.show(link_text(v.link, v.telemetry_age_s, v.mocap_age_s))
         self.query_one(".vehicle", Section).show(vehicle_text(v))
         self.query_one(".flight", Section).show(flight_text(v))
         fs = (v.failsafe or "NONE").upper()
