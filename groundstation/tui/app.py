@@ -141,6 +141,8 @@ class QuadlinkApp(App[None], inherit_bindings=False):
 
     # ------------------------------------------------------------------ state down
     async def _poll(self) -> None:
+        if not self.is_running:  # shutting down: the panels are being removed
+            return
         try:
             items = self.client.poll()
         except Exception as e:  # the runtime died: say so once, keep the UI up
