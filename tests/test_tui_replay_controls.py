@@ -145,3 +145,5 @@ async def test_replay_keys_drive_the_replay_and_live_actions_are_refused(tmp_pat
         for bid in ("replay-play-pause", "replay-faster", "replay-back", "replay-next-event"):
             assert f" {bid} " in help_text
         assert "live only, refused in replay" in help_text
+        await pilot.press("escape")
+        assert app.screen.id != "help"
