@@ -98,7 +98,12 @@ def test_groundstation_emulate_in_tmux(tmp_path: Path) -> None:
         # arm quad1, stage z = 1.0 with ten nudges, apply
         tmux.keys("a")
         tmux.until("quad1 armed", lambda s: " ARMED " in left(s), 10)
-        tmux.keys(*["+"] * 10)
+        for _ in range(10):  # paced like a person: a burst can overtake Textual's key queue
+            tmux.keys("+")
+            time.sleep(0.1)
+        s = tmux.until(
+            "the staged set point", lambda s: re.search(r"z 1\.00", left(s)) is not None, 10
+        )
         s = tmux.until("the staged set point", lambda s: "staged: u" in left(s), 5)
         assert re.search(r"z 1\.00", left(s))
         tmux.keys("u")
