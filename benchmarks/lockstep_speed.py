@@ -62,6 +62,13 @@ def flight_only_speed(name: str, flight_s: float) -> float:
 
 GROUPS = {
     "dynamics.py": "plant (numba RK4)",
+    "link_model.py": "XBee link model",
+    "sim_link.py": "XBee link model",
+    "protocol/": "protocol codecs and parsers",
+    "firmware.py": "firmware comms twin",
+    "world_coupling.py": "coupling (world)",
+    "wake.py": "coupling (world)",
+    "fleet.py": "station (HL)",
     "imu.py": "IMU model",
     "autopilot": "autopilot twin",
     "world.py": "world loop",
