@@ -229,7 +229,8 @@ def vehicle_view(t: float, v: VehicleState, st: VehicleStation, baud: int) -> Ve
         position=None if f is None else t3(f.position),
         velocity=None if f is None else t3(st.filter.vel),
         yaw=None if f is None else f.yaw,
-        position_sp=t3(st.pos_sp),
+        # idle has no set point: report where the vehicle is, not a stale (0, 0, 0)
+        position_sp=t3(f.position) if st.mode is Mode.IDLE and f is not None else t3(st.pos_sp),
         yaw_sp=float(st.yaw_sp),
         attitude_cmd=None if sp is None else (sp.roll, sp.pitch, sp.yaw),
         thrust_cmd_n=None if hl is None else hl.thrust_n,
