@@ -11,6 +11,7 @@ last poll. UI requests are refused (a replay cannot fly anything), politely.
 from __future__ import annotations
 
 import bisect
+import re
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -30,6 +31,8 @@ from groundstation.mcaplog import EVENTS_TOPIC, LoggedMessage, read_messages
 
 SPEED_MIN, SPEED_MAX = 0.1, 50.0
 _LEVELS = {0: "info", 1: "info", 2: "info", 3: "warning", 4: "error", 5: "error"}
+# the lockstep emulator has no /station topic: the station's mode comes from its events
+_MODE_EVENT = re.compile(r"^(\S+): mode (\S+) -> (\S+)")
 
 
 def _xyz(d: Any) -> tuple[float, float, float]:
@@ -57,6 +60,10 @@ def _fold(v: dict[str, Any], stream: str, d: dict[str, Any]) -> None:
     elif stream == "setpoint":
         v["attitude_cmd"] = (float(d["roll"]), float(d["pitch"]), float(d["yaw"]))
         v["thrust_cmd_us"] = float(d["thrust_us"])
+    elif stream == "hl_command":  # the lockstep log's high-level controller output
+        v["position_sp"] = _xyz(d["position_setpoint"])
+        v["thrust_cmd_n"] = float(d["thrust_n"])
+        v["saturated"] = any(bool(x) for x in (d.get("saturated") or {}).values())
     elif stream == "autopilot":
         v["vehicle_mode"] = d.get("mode")
         v["led_on"] = d.get("led_on")
@@ -108,8 +115,9 @@ def _view(name: str, v: dict[str, Any]) -> VehicleView:
         position_sp=v.get("position_sp", (0.0, 0.0, 0.0)),
         yaw_sp=float(v.get("yaw_sp", 0.0)),
         attitude_cmd=v.get("attitude_cmd"),
-        thrust_cmd_n=None,
+        thrust_cmd_n=v.get("thrust_cmd_n"),
         thrust_cmd_us=v.get("thrust_cmd_us"),
+        saturated=bool(v.get("saturated", False)),
     )
 
 
@@ -143,6 +151,11 @@ class Timeline:
             start, cached = 0, {}
         state = {n: dict(v) for n, v in cached.items()}
         for m in self.messages[start:k]:
+            if m.topic == EVENTS_TOPIC:
+                mode = _MODE_EVENT.match(str(m.data.get("message", "")))
+                if mode and mode.group(1) in self.vehicles:
+                    state.setdefault(mode.group(1), {})["station_mode"] = mode.group(3)
+                continue
             parts = m.topic.split("/", 2)
             if len(parts) == 3 and parts[1] in self.vehicles:
                 v = state.setdefault(parts[1], {})
