@@ -52,6 +52,7 @@ from groundstation.mcaplog import LogWriter
 from groundstation.mocap.udp import UdpMocapSource, open_mocap
 from groundstation.runtime_core import StationCore, VehicleLink, ns
 from groundstation.runtime_stats import PeriodStats
+from groundstation.scenarios.pair import PairConfig
 
 SPIN_S = 0.0005  # busy-wait this close to a tick instead of sleeping and handling input
 SHUTDOWN_GRACE_S = 0.6  # after Shutdown, wait this long at most for disarm acks
@@ -70,6 +71,7 @@ class RuntimeOptions:
     settings: StationSettings = field(default_factory=StationSettings)
     log_path: str | None = None  # default: logs/gs-YYYYmmdd-HHMMSS.mcap
     duration_s: float | None = None  # stop by itself after this long (benchmarks)
+    pair: PairConfig | None = None  # the coupling pair (scenarios), if the vehicles carry one
 
     def ids(self) -> dict[int, str]:
         if self.mocap_ids:
@@ -185,7 +187,7 @@ class Runtime:
         self.opts = opts
         self.settings = opts.settings
         self.conn = conn
-        self.core = StationCore(opts.vehicles, opts.links, opts.settings)
+        self.core = StationCore(opts.vehicles, opts.links, opts.settings, opts.pair)
         self.links = {
             lk.name: Link(lk.url, opts.settings.baud, opts.settings.reconnect_s)
             for lk in opts.links

@@ -65,6 +65,7 @@ from groundstation.runtime_vehicle import (
     station_payload,
     vehicle_view,
 )
+from groundstation.scenarios.pair import PairConfig
 from groundstation.station import Mode, VehicleStation
 from groundstation.validation import ValidationError
 
@@ -79,8 +80,10 @@ class StationCore(OperatorRequests):
         vehicles: tuple[VehicleConfig, ...],
         links: tuple[VehicleLink, ...],
         settings: StationSettings | None = None,
+        pair: PairConfig | None = None,
     ) -> None:
         self.settings = settings or StationSettings()
+        self.pair = pair
         by_name = {lk.name: lk for lk in links}
         missing = [v.name for v in vehicles if v.name not in by_name]
         if missing:
