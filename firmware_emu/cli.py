@@ -138,8 +138,26 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         log=Path(args.log) if args.log else None,
         seed=args.seed,
         duration_s=args.duration,
+        couple=args.couple,
     )
     return serve(opts)
+
+
+def _cmd_pair_data(args: argparse.Namespace) -> int:
+    from firmware_emu.scenarios.coupling import static_coupling
+    from firmware_emu.sim_coupling import pair_data
+    from firmware_emu.vehicles import get_vehicle
+
+    cs = static_coupling().coupling
+    assert cs is not None
+    data = pair_data(get_vehicle(args.upper), get_vehicle(args.lower), cs)
+    text = data.to_json() + "\n"
+    if args.out:
+        Path(args.out).write_text(text)
+        print(f"wrote {args.out}")
+    else:
+        sys.stdout.write(text)
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -202,7 +220,22 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--log", default=None, help="MCAP path (default logs/emu-TIME.mcap)")
     v.add_argument("--seed", type=int, default=0)
     v.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    v.add_argument(
+        "--couple",
+        default=None,
+        metavar="UPPER:LOWER",
+        help="these two vehicles carry the magnetic coupling assembly and can couple in flight "
+        "(magnets, capture, wake), e.g. quad1:quad2",
+    )
     v.set_defaults(func=_cmd_serve)
+    d = sub.add_parser(
+        "pair-data",
+        help="the numbers the ground station needs of a coupling pair (JSON), from the models",
+    )
+    d.add_argument("--upper", default="horc250", help="vehicle parameter set (default horc250)")
+    d.add_argument("--lower", default="horc250")
+    d.add_argument("--out", default=None, help="write here (default stdout)")
+    d.set_defaults(func=_cmd_pair_data)
     from firmware_emu.replay import add_command
 
     add_command(sub)  # firmware-emu replay LOG (firmware_emu/replay.py)

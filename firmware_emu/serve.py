@@ -34,9 +34,11 @@ from firmware_emu.imu import ImuParams
 from firmware_emu.link_model import PRESETS, LinkModel
 from firmware_emu.scenarios import get_scenario
 from firmware_emu.servelog import ServeLog
+from firmware_emu.sim_coupling import world_coupling
 from firmware_emu.simlog import ns
 from firmware_emu.vehicles import HORC250, VehicleParams
 from firmware_emu.world import World, WorldConfig
+from firmware_emu.world_coupling import CouplingConfig
 from groundstation.mocap.mavlink import MocapEncoder
 
 DEFAULT_MOCAP_PORT = 14560
@@ -58,6 +60,22 @@ class ServeOptions:
     log: Path | None = None
     seed: int = 0
     duration_s: float | None = None  # stop by itself after this long (tests, benchmarks)
+    couple: str | None = None  # "UPPER:LOWER": these two carry the coupling assembly
+
+
+def coupling_for(opts: ServeOptions, names: list[str]) -> tuple[CouplingConfig | None, bool]:
+    """(the world's coupling, wake on?) from the scenario or ``--couple UPPER:LOWER``."""
+    spec = get_scenario(opts.scenario) if opts.scenario else None
+    if spec is not None and spec.coupling is not None and opts.couple is None:
+        return world_coupling(spec.coupling), spec.coupling.wake
+    if opts.couple is None:
+        return None, False
+    parts = opts.couple.split(":")
+    if len(parts) != 2 or parts[0] == parts[1] or not set(parts) <= set(names):
+        raise ValueError(
+            f"--couple wants UPPER:LOWER, two of {', '.join(names)}; got {opts.couple!r}"
+        )
+    return CouplingConfig(upper=parts[0], lower=parts[1]), True
 
 
 class Port:
@@ -132,13 +150,18 @@ class _Stop:
 def serve(opts: ServeOptions) -> int:
     """Run until a signal (or ``duration_s``); returns the exit status."""
     rng = np.random.default_rng(opts.seed)
-    world = World(WorldConfig(), rng)
     spec = get_scenario(opts.scenario) if opts.scenario else None
     setups = (
         [(v.name, v.params, v.start, v.yaw) for v in spec.vehicles]
         if spec is not None
         else [(f"quad{i + 1}", HORC250, (0.0, 1.5 * i, 0.0), 0.0) for i in range(opts.vehicles)]
     )
+    try:
+        coupling, wake = coupling_for(opts, [n for n, *_ in setups])
+    except ValueError as e:
+        print(f"firmware-emu: {e}", file=sys.stderr)
+        return 2
+    world = World(WorldConfig(wake=wake), rng, coupling=coupling)
     if opts.devices and len(opts.devices) != len(setups):
         print(f"firmware-emu: {len(setups)} vehicles but {len(opts.devices)} --device given",
               file=sys.stderr)  # fmt: skip
@@ -172,6 +195,9 @@ def serve(opts: ServeOptions) -> int:
         print(f"{name} {p.path}{link}")
     print(f"mocap udp://{opts.mocap_host}:{opts.mocap_port} (MAVLink ATT_POS_MOCAP)")
     print(f"log {log_path}")
+    if coupling is not None:
+        wake_on = "on" if wake else "off"
+        print(f"coupling {coupling.upper} above {coupling.lower} (magnets, wake {wake_on})")
     for name, fw in fws.items():
         log.fw_setup(0.0, name, fw)
     boundary: dict[str, tuple[bytes, bytes]] = {}  # this tick's firmware rx/reply (fw/trace)
@@ -201,6 +227,11 @@ def serve(opts: ServeOptions) -> int:
                 boundary[name] = (data, reply)
             world.step()
             k += 1
+            if world.events:  # contacts: captures and failed attempts
+                for te, text in world.events:
+                    log.event(te, text)
+                    print(f"t={te:.3f} {text}", flush=True)
+                world.events.clear()
             for name, v in world.vehicles.items():
                 log.fw_trace(t, name, *boundary[name], v.last_imu, v.pulses_us)
             for name in fws:

@@ -22,7 +22,6 @@ from firmware_emu.autopilot import Mode as ApMode
 from firmware_emu.autopilot import autopilot_params_for
 from firmware_emu.dynamics import PSI
 from firmware_emu.scenarios.base import (
-    AfterCoupling,
     Recording,
     ScenarioResult,
     ScenarioSpec,
@@ -40,6 +39,7 @@ from groundstation.control.thrust_map import ThrustMap
 from groundstation.fleet import GroundStation
 from groundstation.mocap import MocapFrame
 from groundstation.protocol.messages import Command, CommandAck, CommandKind
+from groundstation.scenarios.runner import after_coupling
 from groundstation.station import VehicleStation
 
 ARM_TIMEOUT_S = 20.0  # after the calibration delay, give up arming [s]
@@ -154,7 +154,7 @@ def run_scenario(
                     gs.start_intercept(t, plan)
                 t_c = gs.coupled_at.get(plan.upper)
                 while after and t_c is not None and t >= t_c + after[0].delay_s:
-                    _after_coupling(gs, plan.upper, after.pop(0), t)
+                    after_coupling(gs, plan.upper, after.pop(0), t)
             frames = {}
             for name in stations:
                 y = world.vehicles[name].state
@@ -248,16 +248,3 @@ def run_scenario(
     if log is not None:
         log.result(world.t, result)
     return SimRun(spec, cfg, rec, result, world.t)
-
-
-def _after_coupling(gs: GroundStation, upper: str, a: AfterCoupling, t: float) -> None:
-    """One post-capture action of the scenario, on the coupled stack's upper station."""
-    st = gs.stations[upper]
-    if not gs.is_coupled(upper):
-        return
-    if a.action == "land":
-        gs.land(upper)
-        return
-    base = st.track.pos if a.relative else np.zeros(3)
-    pos = base + np.asarray(a.position, dtype=float)
-    gs.goto(t, upper, (float(pos[0]), float(pos[1]), float(pos[2])), st.yaw_sp)

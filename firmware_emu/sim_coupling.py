@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from firmware_emu.coupling import couple_bodies
+from firmware_emu.coupling import couple_bodies, with_assembly
 from firmware_emu.scenarios.base import CouplingSpec
 from firmware_emu.vehicles import G, VehicleParams
 from firmware_emu.wake import wake_thrust_factors
@@ -21,8 +21,8 @@ from firmware_emu.world_coupling import CouplingConfig
 from groundstation.control.downwash import DownwashMap
 from groundstation.control.joint import JointParams
 from groundstation.control.limits import Limits
-from groundstation.control.thrust_map import ThrustMap
 from groundstation.fleet import CouplingPlan
+from groundstation.scenarios.pair import PairConfig, PairData
 from groundstation.station import StationConfig
 
 DOWNWASH_DZ_M = (0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 4.0)
@@ -96,11 +96,35 @@ def coupled_hover(
 
 
 def joint_params(upper: VehicleParams, lower: VehicleParams, spec: CouplingSpec) -> JointParams:
+    return PairConfig(spec.upper, spec.lower, pair_data(upper, lower, spec)).joint(Limits())
+
+
+def pair_data(upper: VehicleParams, lower: VehicleParams, spec: CouplingSpec) -> PairData:
+    """What the ground station must know of the pair (`groundstation.scenarios.pair`),
+    computed from the models; ``upper``/``lower`` are the bare vehicles. The shipped
+    `horc250_pair.json` is this for two HORC250s and the default coupling (a test checks)."""
+    c = world_coupling(spec)
+    up = with_assembly(upper, c.assembly, c.offset_m, c.vehicle_height_m)
+    lo = with_assembly(lower, c.assembly, c.offset_m, c.vehicle_height_m)
     m_t, pulse, _ = coupled_hover(upper, lower, spec)
-    tmap = ThrustMap.tuned_for_hover(
-        m_t, pulse, pulse_min_us=upper.motor.pulse_min_us, pulse_max_us=upper.motor.pulse_max_us
+    dw = downwash_map(lo)
+    return PairData(
+        upper_mass_kg=up.mass_kg,
+        upper_hover_pulse_us=up.hover_pulse_us,
+        lower_mass_kg=lo.mass_kg,
+        lower_hover_pulse_us=lo.hover_pulse_us,
+        stack_mass_kg=m_t,
+        stack_hover_pulse_us=pulse,
+        linkage_offset_m=spec.intercept.linkage_offset_m,
+        lower_active=spec.lower_active,
+        downwash_dz_m=dw.dz_m,
+        downwash_lateral_m=dw.lateral_m,
+        downwash_factor=dw.factor,
+        pulse_min_us=upper.motor.pulse_min_us,
+        pulse_max_us=upper.motor.pulse_max_us,
+        source=f"firmware-emu pair-data: {upper.name} above {lower.name}, models of "
+        "firmware_emu.coupling (stack), .wake (downwash), .vehicles (assembly)",
     )
-    return JointParams(m_t, tmap, spec.lower_active, spec.intercept.linkage_offset_m, Limits())
 
 
 def station_config(spec: CouplingSpec, flight: VehicleParams) -> StationConfig:

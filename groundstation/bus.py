@@ -35,6 +35,20 @@ class LinkView:
 
 
 @dataclass(frozen=True)
+class ScheduleView:
+    """Where a station's gain schedule is (interception, joint controller)."""
+
+    schedule: str  # its name ("intercept", "joint")
+    stage: str
+    stage_index: int
+    stages: tuple[str, ...]
+    in_stage_s: float  # [s]
+    kp: tuple[float, float, float]  # the gains in force [1/s²]
+    kd: tuple[float, float, float]  # [1/s]
+    next_when: str  # what leaves this stage ("" in the last one)
+
+
+@dataclass(frozen=True)
 class VehicleView:
     """Everything the operator sees of one vehicle."""
 
@@ -64,6 +78,7 @@ class VehicleView:
     reference_position: tuple[float, float, float] | None = None  # tracked this tick [m]
     #   (the landing ramp, the docking aim: differs from position_sp outside goto/hold)
     setpoints_sent: bool = True  # False while the link is down or motion capture is stale
+    schedule: ScheduleView | None = None  # its gain schedule, while one runs
 
 
 @dataclass(frozen=True)
@@ -77,6 +92,9 @@ class Snapshot:
     gains: dict[str, dict[str, tuple[float, float, float]]] = field(default_factory=dict)
     hl_overruns: int = 0  # periods longer than twice nominal since start
     log_path: str | None = None  # the MCAP file the runtime writes
+    scenario_status: str = ""  # one line: the running (or last) scenario's state
+    scenarios: tuple[str, ...] = ()  # what StartScenario accepts now (empty: no coupling pair)
+    pair: tuple[str, str] | None = None  # (upper, lower) of the coupling pair
 
 
 @dataclass(frozen=True)
@@ -111,6 +129,8 @@ class SetGains:
 
 @dataclass(frozen=True)
 class StartScenario:
+    """Start a coupling scenario on the station's pair (`groundstation.scenarios`)."""
+
     name: str  # "static-coupling" | "intercept"
 
 

@@ -3,6 +3,7 @@
     groundstation --emulate [--vehicles 2] [--calibration-s 5]     TUI on the emulator
     groundstation --port quad1=/dev/ttyUSB0 [--port quad2=…] --mocap udp://0.0.0.0:14560
     groundstation --headless SCRIPT (--emulate … | --port …)        a flight script, no UI
+    groundstation --emulate --pair quad1:quad2                      coupling scenarios enabled
     groundstation log info LOG.mcap                                 summary of a log
     groundstation log recover BROKEN.mcap [-o FIXED.mcap]           salvage a crashed log
     groundstation plot LOG.mcap [MORE.mcap …] --out FIG.png [--kind …]  figures, overlays
@@ -107,8 +108,18 @@ def _fly(args: argparse.Namespace) -> int:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     log = Path(args.log) if args.log else Path("logs") / f"gs-{stamp}.mcap"
     emulator: Emulator | None = None
+    pair = None
+    if args.pair:
+        from groundstation.scenarios.pair import PairConfig, PairData, PairError
+
+        try:
+            pair = PairConfig.parse(args.pair, PairData.load(args.pair_data))
+        except PairError as e:
+            raise UsageError(str(e)) from None
     if args.emulate:
         names = [f"quad{i + 1}" for i in range(args.vehicles)]
+        if pair is not None and not {pair.upper, pair.lower} <= set(names):
+            raise UsageError(f"--pair {args.pair}: the emulator's vehicles are {', '.join(names)}")
         protos = _protocols(args.protocol, names)
         if len(set(protos.values())) > 1:
             raise UsageError("the emulator serves one protocol for every vehicle")
@@ -121,6 +132,7 @@ def _fly(args: argparse.Namespace) -> int:
                 link=args.link,
                 log=emu_log,
                 seed=args.seed,
+                couple=None if pair is None else f"{pair.upper}:{pair.lower}",
             )
         )
         print(
@@ -139,6 +151,8 @@ def _fly(args: argparse.Namespace) -> int:
         ports = _pairs(args.port, "--port")
         names = list(ports)
         protos = _protocols(args.protocol, names)
+        if pair is not None and not {pair.upper, pair.lower} <= set(names):
+            raise UsageError(f"--pair {args.pair}: no --port for {pair.upper} or {pair.lower}")
         mocap = args.mocap
         if mocap is None:
             print(
@@ -171,6 +185,7 @@ def _fly(args: argparse.Namespace) -> int:
         mocap_ids=tuple(ids.items()),
         settings=settings,
         log_path=str(log),
+        pair=pair,
     )
     print(
         f"runtime: {settings.rate_hz:g} Hz, log {log}; links: "
@@ -252,6 +267,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="set points must lie in this box [m] (default ±3, ±3, 0…2.5)",
     )
     p.add_argument("--no-trim", action="store_true", help="thesis PD only (no integral trim)")
+    p.add_argument(
+        "--pair",
+        default=None,
+        metavar="UPPER:LOWER",
+        help="these two vehicles carry the coupling assembly (coupling scenarios: "
+        "static-coupling, intercept); with --emulate the emulator's vehicles carry it too",
+    )
+    p.add_argument(
+        "--pair-data",
+        default=None,
+        metavar="FILE",
+        help="the pair's measured data (JSON, see groundstation/scenarios/pair.py; "
+        "default: the HORC250 pair)",
+    )
     p.add_argument(
         "--scheduling",
         default="fifo",

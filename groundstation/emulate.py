@@ -58,6 +58,7 @@ class EmulatorOptions:
     log: Path | None = None  # default: logs/emu-….mcap (the emulator's choice)
     seed: int = 0
     realtime: bool = True  # SCHED_FIFO if permitted (else normal scheduling)
+    couple: str | None = None  # "UPPER:LOWER": these two carry the coupling assembly
     extra: list[str] = field(default_factory=list)
 
 
@@ -108,6 +109,8 @@ class Emulator:
             log = log.with_name(f"{log.stem}-{self.starts + 1}{log.suffix}")
         if log is not None:
             cmd += ["--log", str(log)]
+        if o.couple is not None:
+            cmd += ["--couple", o.couple]
         return cmd + list(o.extra)
 
     def start(self, timeout: float = 30.0) -> None:

@@ -65,7 +65,9 @@ from groundstation.runtime_vehicle import (
     station_payload,
     vehicle_view,
 )
+from groundstation.scenarios.catalogue import LIVE_SCENARIOS
 from groundstation.scenarios.pair import PairConfig
+from groundstation.scenarios.runner import ScenarioRun
 from groundstation.station import Mode, VehicleStation
 from groundstation.validation import ValidationError
 
@@ -84,6 +86,15 @@ class StationCore(OperatorRequests):
     ) -> None:
         self.settings = settings or StationSettings()
         self.pair = pair
+        self.scenario: ScenarioRun | None = None
+        if pair is not None:
+            names = {v.name for v in vehicles}
+            if not {pair.upper, pair.lower} <= names:
+                raise ValueError(
+                    f"pair {pair.upper}:{pair.lower} names vehicles the station does not have "
+                    f"({', '.join(sorted(names))})"
+                )
+            vehicles = tuple(pair.vehicle_config(c) for c in vehicles)
         by_name = {lk.name: lk for lk in links}
         missing = [v.name for v in vehicles if v.name not in by_name]
         if missing:
@@ -92,7 +103,14 @@ class StationCore(OperatorRequests):
             c.name: VehicleState(c, by_name[c.name], self.settings) for c in vehicles
         }
         self.fleet = GroundStation(
-            {c.name: VehicleStation(c.name, c.hl_params(), c.station_config()) for c in vehicles}
+            {
+                c.name: VehicleStation(
+                    c.name,
+                    c.hl_params(),
+                    c.station_config() if pair is None else pair.station_config(c),
+                )
+                for c in vehicles
+            }
         )
         self.events: list[EventRecord] = []
         self.results: list[RequestResult] = []
@@ -274,6 +292,9 @@ class StationCore(OperatorRequests):
         for n, v in self.v.items():
             frames[n] = v.frame
             v.frame = None
+        if self.scenario is not None:
+            for m in self.scenario.step(t):
+                self.event(t, "warning" if "aborted" in m else "info", m)
         ticks = self.fleet.tick(t, frames)
         for n, tk in ticks.items():
             v = self.v[n]
@@ -284,7 +305,8 @@ class StationCore(OperatorRequests):
                     self._command(t, v, c.kind, None, c.kind.name.lower())
                 except ValidationError as e:
                     self.event(t, "warning", str(e), n)
-            landed = v.prev_mode is Mode.LAND and tk.mode is Mode.IDLE
+            # a landing ended: a vehicle's own, or the coupled stack's (both go idle)
+            landed = v.prev_mode in (Mode.LAND, Mode.COUPLED) and tk.mode is Mode.IDLE
             if landed and s.disarm_on_landed and v.protocol == "v2" and v.connected() and v.armed:
                 self._command(t, v, CommandKind.DISARM, None, "disarm")
                 self.event(t, "info", f"{n}: landed, disarming", n)
@@ -384,6 +406,10 @@ class StationCore(OperatorRequests):
             hl_period_error_p50_s=p50,
             hl_period_error_p99_s=p99,
             gains=self.gains(),
+            scenario=None if self.scenario is None else self.scenario.scenario.name,
+            scenario_status="" if self.scenario is None else self.scenario.status(t),
+            scenarios=() if self.pair is None else tuple(LIVE_SCENARIOS),
+            pair=None if self.pair is None else (self.pair.upper, self.pair.lower),
             **extra,
         )
 

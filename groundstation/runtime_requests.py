@@ -31,6 +31,9 @@ from groundstation.runtime_vehicle import (
     VehicleState,
     describe,
 )
+from groundstation.scenarios.catalogue import LIVE_SCENARIOS
+from groundstation.scenarios.pair import PairConfig
+from groundstation.scenarios.runner import ScenarioError, ScenarioRun
 from groundstation.station import Mode, StationError, VehicleStation
 from groundstation.validation import ValidationError, validate_target
 
@@ -49,6 +52,8 @@ class OperatorRequests:
     _requests: dict[int, PendingRequest]
     _next_request: int
     shutting_down: bool
+    pair: PairConfig | None
+    scenario: ScenarioRun | None
 
     def event(self, t: float, level: str, message: str, name: str = "station") -> None:
         raise NotImplementedError
@@ -100,20 +105,45 @@ class OperatorRequests:
             elif isinstance(req, SetGains):
                 self._set_gains(t, req)
             elif isinstance(req, StartScenario):
-                self._answer(
-                    t,
-                    req,
-                    False,
-                    f"scenario {req.name!r} is not available in the live runtime yet "
-                    "(coupling runs in the lockstep simulator: firmware-emu sim)",
-                )
+                self._start_scenario(t, req)
             elif isinstance(req, Shutdown):
                 self.shutdown(t)
                 self._answer(t, req, True, "shutting down")
             else:
                 self._answer(t, req, False, f"unknown request {type(req).__name__}")
-        except (ValidationError, StationError, ControlError) as e:
+        except (ValidationError, StationError, ControlError, ScenarioError) as e:
             self._answer(t, req, False, str(e))
+
+    def _start_scenario(self, t: float, req: StartScenario) -> None:
+        sc = LIVE_SCENARIOS.get(req.name)
+        if sc is None:
+            raise ValidationError(
+                f"no scenario {req.name!r}; live scenarios: {', '.join(LIVE_SCENARIOS)}"
+            )
+        if self.pair is None:
+            raise ValidationError(
+                f"{sc.name} needs a coupling pair: start the station with --pair UPPER:LOWER "
+                "(vehicles that carry the coupling assembly)"
+            )
+        if self.scenario is not None and self.scenario.active:
+            raise ValidationError(f"scenario {self.scenario.scenario.name} is still running")
+        p = self.pair
+        for n in (p.upper, p.lower):
+            v = self.v[n]
+            age = v.mocap_age(t)
+            if age is None or age > self.settings.mocap_timeout_s:
+                raise ValidationError(f"{sc.name}: no motion capture of {n}")
+            if v.protocol == "v2" and not v.armed:
+                raise ValidationError(f"{sc.name}: {n} is not armed")
+            if not v.connected():
+                raise ValidationError(f"{sc.name}: {n}'s link is {v.link_state}")
+        run = ScenarioRun(sc, p, self.fleet, t, self.settings.geofence)  # ScenarioError: why not
+        self.fleet.plans.pop(p.upper, None)  # a finished run's plan; its detector restarts
+        self.fleet.coupled_at.pop(p.upper, None)
+        self.scenario = run
+        for m in run.begin():
+            self.event(t, "info", m)
+        self._answer(t, req, True, f"{sc.name} started: {p.upper} above {p.lower}")
 
     def _set_target(self, t: float, req: SetTarget) -> None:
         (name,) = self._targets(req.vehicle) if req.vehicle != "*" else [""]
@@ -138,6 +168,9 @@ class OperatorRequests:
         gains = PDGains(kp=req.kp, kd=req.kd)  # ControlError names a bad gain
         for n in names:
             st = self.station(n)
+            if st.scheduler is not None:  # a schedule runs: retune the stage in force
+                self.event(t, "info", f"{n}: {st.scheduler.retune(gains)}", n)
+                continue
             st.hl_params = replace(st.hl_params, gains=gains)
             st.controller.params = st.hl_params
         self.event(t, "info", f"gains of {', '.join(names)}: kp {gains.kp}, kd {gains.kd}")

@@ -17,6 +17,7 @@ from groundstation.protocol import v2
 from groundstation.protocol.codecs import codec_for
 from groundstation.protocol.messages import Command, Telemetry
 from groundstation.runtime_stats import LatencyTracker, RateMeter, downlink_floor_s
+from groundstation.scenarios.runner import schedule_view
 from groundstation.station import Mode, StationTick, VehicleStation
 
 TELEMETRY_FRAME_BYTES = v2.frame_len(v2.MsgId.TELEMETRY)
@@ -159,6 +160,9 @@ def station_payload(
         "yaw_setpoint": st.yaw_sp,
         "sent": sent,
         "mocap_age_s": age,
+        "gain_stage": None
+        if st.scheduler is None
+        else (f"{st.scheduler.schedule.name}/{st.scheduler.stage.name}"),
     }
 
 
@@ -239,4 +243,5 @@ def vehicle_view(t: float, v: VehicleState, st: VehicleStation, baud: int) -> Ve
         mocap_age_s=v.mocap_age(t),
         reference_position=t3(st.reference_pos),
         setpoints_sent=not v.stale and v.connected(),
+        schedule=schedule_view(t, st),
     )

@@ -17,6 +17,7 @@ from groundstation.control.intercept import InterceptParams
 from groundstation.control.pd import PDGains
 from groundstation.control.schedule import GainSchedule
 from groundstation.control.trim import TrimParams
+from groundstation.scenarios.catalogue import AfterCoupling
 
 
 @dataclass(frozen=True)
@@ -48,20 +49,6 @@ class Push:
     vehicle: str
     force_n: tuple[float, float, float]
     duration_s: float = 0.1
-
-
-@dataclass(frozen=True)
-class AfterCoupling:
-    """``delay_s`` after the ground station detects the coupling: fly the stack somewhere.
-
-    ``action`` "goto": the upper to ``position`` [m] (relative to where it was at detection if
-    ``relative``); "land": put the lower vehicle on the ground.
-    """
-
-    delay_s: float
-    action: str = "goto"
-    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    relative: bool = True
 
 
 @dataclass(frozen=True)

@@ -26,43 +26,25 @@ from firmware_emu.scenarios.base import (
     Waypoint,
 )
 from firmware_emu.scenarios.coupling_metrics import evaluate_coupling
-from groundstation.control.pd import PDGains
-from groundstation.control.schedule import Advance, GainSchedule, Stage
+from groundstation.scenarios.catalogue import (
+    DOCK,
+    INTERCEPT_SCHEDULE,
+    JOINT_AGGRESSIVE,
+    JOINT_MODERATE,
+    JOINT_SCHEDULE,
+    LAUNCH,
+    PURSUIT,
+)
 
 CALIBRATION_S = 5.0  # [s] see the module docstring
 UPPER, LOWER = "chaser", "target"
 TARGET_SPEED_M_S = 0.4  # target's set velocity [m/s] (thesis fig 3.10 scale)
 TURN_T = 7.0  # flight time of the target's 90° turn in intercept-maneuver [s]
-
-# Interception gains (3.3.3). Launch: ωn ≈ 1 rad/s, ζ ≈ 1, so a 1–2 m initial error stays
-# under the 20° tilt limit; pursuit: the foundation's tuned gains (ωn 1.4, ζ 0.6–0.85); docking:
-# ωn ≈ 2 rad/s, ζ ≈ 0.8 for the 15 mm capture envelope. Raised after 3 s of low gains
-# ("launch" then "reacquire") and after the error stayed < 0.15 m for 1 s; a target manoeuvre
-# restarts at "reacquire" (1.5 s of low gains). Docking trim: Ki = 3 < Kp Kd = 12.8.
-LAUNCH = PDGains(kp=(1.0, 1.0, 1.5), kd=(2.0, 2.0, 2.4))
-PURSUIT = PDGains(kp=(2.0, 2.0, 2.0), kd=(1.7, 1.7, 2.4))
-DOCK = PDGains(kp=(4.0, 4.0, 3.0), kd=(3.2, 3.2, 3.2))
-INTERCEPT_SCHEDULE = GainSchedule(
-    "intercept",
-    (
-        Stage("launch", LAUNCH, Advance(after_s=1.5)),
-        Stage("reacquire", LAUNCH, Advance(after_s=1.5)),
-        Stage("pursuit", PURSUIT, Advance(after_s=2.0, error_below_m=0.15, hold_s=1.0)),
-        Stage("dock", DOCK, trim_ki=(3.0, 3.0, 1.5)),
-    ),
-    restart_on=(("target_maneuver", "reacquire"),),
-)
-# Joint controller (stack, m_T = 1.14 kg): moderate right after coupling, critically damped in z
-# (kd = 2 sqrt(kp)); raised after 3 s once the error stayed < 0.1 m for 1 s.
-JOINT_MODERATE = PDGains(kp=(1.0, 1.0, 1.0), kd=(1.5, 1.5, 2.0))
-JOINT_AGGRESSIVE = PDGains(kp=(2.0, 2.0, 2.25), kd=(2.2, 2.2, 3.0))
-JOINT_SCHEDULE = GainSchedule(
-    "joint",
-    (
-        Stage("moderate", JOINT_MODERATE, Advance(after_s=3.0, error_below_m=0.1, hold_s=1.0)),
-        Stage("aggressive", JOINT_AGGRESSIVE),
-    ),
-)
+# The gain schedules are the ground station's (`groundstation.scenarios.catalogue`), shared
+# with the live scenarios.
+__all__ = ["DOCK", "INTERCEPT_SCHEDULE", "JOINT_AGGRESSIVE", "JOINT_MODERATE", "JOINT_SCHEDULE",
+           "LAUNCH", "PURSUIT", "intercept", "intercept_maneuver", "static_coupling",
+           "with_coupling"]  # fmt: skip
 
 
 def _coupling(start_t: float, after: tuple[AfterCoupling, ...]) -> CouplingSpec:

@@ -13,7 +13,7 @@ Pure: time is an argument.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from groundstation.control.pd import ControlError, PDGains
 
@@ -106,6 +106,13 @@ class Scheduler:
         ):
             return [self._go(t, self.i + 1, adv.describe())]
         return []
+
+    def retune(self, gains: PDGains) -> str:
+        """Replace the current stage's gains (the operator's live edit); it stays the stage."""
+        stages = list(self.schedule.stages)
+        stages[self.i] = replace(stages[self.i], gains=gains)
+        self.schedule = replace(self.schedule, stages=tuple(stages))
+        return f"gain schedule {self.schedule.name}: stage {self.stage.name} retuned"
 
     def notify(self, t: float, event: str) -> list[str]:
         """A named event; restarts the schedule at the stage it names, if any."""

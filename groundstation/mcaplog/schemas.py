@@ -257,6 +257,10 @@ _STATION_STATE = _obj(
         "yaw_setpoint": _num("[rad]"),
         "sent": {"type": "boolean", "description": "a set point went out on the link this tick"},
         "mocap_age_s": {"type": ["number", "null"], "description": "age of the newest frame [s]"},
+        "gain_stage": {
+            "type": ["string", "null"],
+            "description": "gain schedule and stage in force (intercept/dock, joint/moderate)",
+        },
     },
     required=["t", "mode", "position_estimate", "velocity_estimate", "position_setpoint", "sent"],
     additional=True,
