@@ -8,6 +8,7 @@ The same app against a real runtime and emulator is in tests/test_tui_emulator.p
 from __future__ import annotations
 
 import math
+import re
 import time
 
 import pytest
@@ -17,6 +18,7 @@ from textual.widgets import Input
 from groundstation.bus import (
     EventRecord,
     RequestResult,
+    ScheduleView,
     SetGains,
     SetTarget,
     Shutdown,
@@ -328,20 +330,32 @@ async def test_scenario_screen_starts_scenarios_and_edits_gains_live() -> None:
         await pilot.click("#start-intercept")
         await settle(pilot)
         assert client.requests[-1] == StartScenario("intercept")
+        assert "no coupling pair: start with --pair" in screen_text(app)
+        stage = ScheduleView(
+            "intercept", "pursuit", 2, ("launch", "reacquire", "pursuit", "dock"), 1.25,
+            (4.0, 4.0, 2.0), (3.0, 3.0, 2.5), "2 s in stage",
+        )  # fmt: skip
         client.push(
             EventRecord(3.0, "info", "gain schedule intercept: launch -> steady (20 s in stage)"),
             snapshot(
                 3.1,
-                view("quad1"),
+                view("quad1", schedule=stage, station_mode="intercept"),
                 scenario="intercept",
+                scenario_status="intercept: intercept 2.1 s",
+                pair=("quad1", "quad2"),
                 gains={"quad1": {"kp": (4.0, 4.0, 2.0), "kd": (3.0, 3.0, 2.5)}},
             ),
         )
         await settle(pilot)
         text = screen_text(app)
-        assert "Scenario now: intercept" in text
+        assert "Scenario now: intercept: intercept 2.1 s" in text
+        assert "pair: quad1 (upper) above quad2 (lower)" in text
         assert "launch -> steady" in text
         assert "4.000" in text  # live gains table follows the snapshot
+        # the schedule's stages, the one in force marked with who is in it and for how long
+        assert "schedule intercept" in text and "schedule joint" not in text  # the one in force
+        assert re.search(r"▶ +pursuit \(quad1 1\.[23]s\) +2,2,2 +1\.7,1\.7,2\.4", text), text
+        assert "intercept:pursuit 1.2 s" in text or "intercept:pursuit 1.3 s" in text
         inp = app.query_one(f"{box} #kp-x", Input)
         inp.value = "-1"
         await pilot.click("#apply-veh-quad1")

@@ -173,9 +173,9 @@ async def test_operator_flies_the_emulator_from_the_tui(rig: Rig) -> None:
         return c.plain if isinstance(c, Text) else str(c)
 
     await rig.until("the runtime's answer", lambda: answer() != "", 3)
-    # started, or refused with the runtime's reason (the live runtime cannot couple yet)
-    assert answer().startswith(("✓ intercept started", "✗ intercept refused: ")), answer()
-    assert len(answer()) > len("✗ intercept refused: ")
+    # one vehicle, no coupling pair: refused with the runtime's reason and how to get one
+    assert answer().startswith("✗ intercept refused: "), answer()
+    assert "needs a coupling pair" in answer() and "--pair" in answer()
     await pilot.press("escape", "s")
     assert err() < 0.3  # still flying
 

@@ -5,8 +5,12 @@ while the operator edits gains, and a translucent modal would cost a blended ful
 for every background update (~50 ms a frame measured here).
 
 Gains come down in every `Snapshot.gains` ({vehicle: {"kp": (x, y, z), "kd": (x, y, z)}}) and are
-shown live; the fields below them stage new gains that "Apply" sends as `SetGains`. Gain-schedule
-switches arrive as events ("gain schedule …: a -> b (why)") and are listed as they happen.
+shown live; the fields below them stage new gains that "Apply" sends as `SetGains` (while a
+schedule runs, the runtime retunes the stage in force). The scenarios' gain schedules are shown
+as tables of stages (gains, and what leaves each stage), the stage in force of each vehicle
+marked from `VehicleView.schedule`; switches arrive as events and are listed as they happen.
+Scenarios need a coupling pair (`--pair UPPER:LOWER`); without one the runtime refuses them
+and the panel says so.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import math
 from collections.abc import Sequence
 from typing import ClassVar
 
+from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 from textual import on
@@ -24,14 +29,52 @@ from textual.containers import Horizontal, Vertical
 from textual.widgets import Button, Input, Label, Static
 
 from groundstation.bus import SetGains, Snapshot, StartScenario
+from groundstation.control.schedule import GainSchedule
+from groundstation.scenarios.catalogue import INTERCEPT_SCHEDULE, JOINT_SCHEDULE, LIVE_SCENARIOS
 from groundstation.tui.messages import Request
 from groundstation.tui.widgets.vehicle_column import column_id
 
-SCENARIOS = (
-    ("static-coupling", "both vehicles fly to a stacked pose and couple"),
-    ("intercept", "the chaser tracks and catches the target, on a gain schedule"),
-)
+SCENARIOS = tuple((s.name, s.description) for s in LIVE_SCENARIOS.values())
 TERMS = ("kp", "kd")
+SCHEDULES = (INTERCEPT_SCHEDULE, JOINT_SCHEDULE)
+
+
+def _g(v: tuple[float, float, float]) -> str:
+    return ",".join(f"{x:g}" for x in v)
+
+
+def schedule_table(schedule: GainSchedule, snap: Snapshot | None) -> Table:
+    """The stages of ``schedule``; ▶ marks each vehicle's stage in force."""
+    here: dict[str, list[str]] = {}
+    for v in () if snap is None else snap.vehicles:
+        if v.schedule is not None and v.schedule.schedule == schedule.name:
+            here.setdefault(v.schedule.stage, []).append(f"{v.name} {v.schedule.in_stage_s:.1f}s")
+    table = Table(box=None, pad_edge=False, header_style="bold", title_justify="left")
+    table.title = f"schedule {schedule.name}"
+    for col in ("", "stage", "kp", "kd", "leaves when"):
+        table.add_column(col)
+    for st in schedule.stages:
+        now = here.get(st.name)
+        table.add_row(
+            Text("▶", "bold cyan") if now else "",
+            Text(st.name + (f" ({', '.join(now)})" if now else ""), "bold cyan" if now else ""),
+            _g(st.gains.kp),
+            _g(st.gains.kd),
+            "last stage" if st.advance is None else st.advance.describe(),
+        )
+    return table
+
+
+def scenario_text(snap: Snapshot | None) -> Text:
+    if snap is None:
+        return Text("no state from the runtime yet", "dim")
+    t = Text.assemble(("Scenario now: ", "bold"))
+    t.append(snap.scenario_status or "none", "bold cyan" if snap.scenario_status else "dim")
+    if snap.pair is None:
+        t.append("\nno coupling pair: start with --pair UPPER:LOWER to run scenarios", "yellow")
+    else:
+        t.append(f"\npair: {snap.pair[0]} (upper) above {snap.pair[1]} (lower)", "dim")
+    return t
 
 
 def gains_table(gains: dict[str, dict[str, tuple[float, float, float]]]) -> Table | Text:
@@ -101,8 +144,8 @@ class ScenarioPanel(Vertical):
                         button.tooltip = what
                         yield button
                 yield Static("", id="scenario-status")
-                yield Label("Gain schedule (stage switches)", classes="section")
-                yield Static("", id="schedule")
+                yield Label("Schedule switches", classes="section")
+                yield Static("", id="schedule-switches")
             with Vertical(id="scenario-right"):
                 yield Label("GAINS NOW", classes="section")
                 yield Static("", id="gains-now")
@@ -116,6 +159,7 @@ class ScenarioPanel(Vertical):
                                 yield Input(id=f"{term}-{ax}", classes="gain-input", compact=True)
                         yield Button("Apply", id=f"apply-{column_id(v)}", compact=True)
                     yield Static("", classes="gain-status", id=f"status-{column_id(v)}")
+        yield Static("", id="schedule")
 
     def on_mount(self) -> None:
         self.watch(self.app, "snapshot", self._show, init=False)
@@ -124,16 +168,15 @@ class ScenarioPanel(Vertical):
         if not self.display or not self.vehicles:
             return
         schedule_lines = getattr(self.app, "schedule_lines", [])
-        current = "none" if snap is None or snap.scenario is None else snap.scenario
-        self.query_one("#scenario-current", Static).update(
-            Text.assemble(("Scenario now: ", "bold"), (current, "bold cyan"))
+        self.query_one("#scenario-current", Static).update(scenario_text(snap))
+        recent = list(schedule_lines)[-4:]
+        self.query_one("#schedule-switches", Static).update(
+            Text("\n".join(recent) or "no schedule switch yet", "" if recent else "dim")
         )
-        self.query_one("#schedule", Static).update(
-            Text(
-                "\n".join(schedule_lines) or "no schedule switch yet",
-                "" if schedule_lines else "dim",
-            )
-        )
+        # the schedules in force (none: the one a scenario starts with)
+        names = [] if snap is None else [v.schedule.schedule for v in snap.vehicles if v.schedule]
+        shown = [s for s in SCHEDULES if s.name in names] or [INTERCEPT_SCHEDULE]
+        self.query_one("#schedule", Static).update(Group(*(schedule_table(s, snap) for s in shown)))
         gains = {} if snap is None else snap.gains
         self.query_one("#gains-now", Static).update(gains_table(gains))
         for v in self.vehicles:  # prefill each vehicle's fields once, from the first gains seen

@@ -104,6 +104,11 @@ def vehicle_text(v: VehicleView) -> Text:
     else:
         t.append(f" FAILSAFE {fs} ", "bold white on red")
     t.append_text(kv("  station ", v.station_mode, "bold"))
+    if v.schedule is not None:  # a gain schedule runs (interception, joint controller)
+        sc = v.schedule
+        t.append(f"  {sc.schedule}:", "dim")
+        t.append(f"{sc.stage}", "bold cyan")
+        t.append(f" {sc.in_stage_s:.1f} s", "dim")
     return t
 
 
@@ -242,4 +247,5 @@ class VehiclePanel(Vertical):
         self.set_class(fs != "NONE", "-failsafe")
         self.set_class(bool(v.armed), "-armed")
         self.set_class((v.vehicle_mode or "").upper() == "CALIBRATING", "-calibrating")
-        self.border_subtitle = f"{v.station_mode}"
+        stage = "" if v.schedule is None else f" · {v.schedule.stage}"
+        self.border_subtitle = f"{v.station_mode}{stage}"
