@@ -202,7 +202,7 @@ def condition(view: VehicleView, cond: str, args: Sequence[str], opts: dict[str,
     if cond == "reached":
         return (
             view.position is not None
-            and view.station_mode in ("goto", "hold")
+            and view.station_mode in ("goto", "hold", "coupled")
             and _dist(view.position, view.position_sp) <= tol
         )
     if cond == "landed":

@@ -280,9 +280,12 @@ def test_gains_scenarios_and_snapshots() -> None:
     r.core.handle(r.t, SetGains("quad1", (3.0, 3.0, 3.0), (2.0, 2.0, 2.5)))
     r.core.handle(r.t, SetGains("quad1", (-1.0, 3.0, 3.0), (2.0, 2.0, 2.5)))
     r.core.handle(r.t, StartScenario("static-coupling"))
-    ok, bad, scen = r.results()
+    r.core.handle(r.t, StartScenario("loop-the-loop"))
+    ok, bad, scen, unknown = r.results()
     assert ok.ok and not bad.ok and "gains must be" in bad.message
-    assert not scen.ok and "not available" in scen.message
+    # no coupling pair configured: refused, saying how to get one
+    assert not scen.ok and "needs a coupling pair" in scen.message and "--pair" in scen.message
+    assert not unknown.ok and "live scenarios: static-coupling, intercept" in unknown.message
     assert r.core.gains()["quad1"]["kp"] == (3.0, 3.0, 3.0)
     # latency from echoed seqs: the vehicle applies set point N 30 ms after it was sent
     r.armed()

@@ -67,7 +67,7 @@ def test_static_coupling_refuses_an_upper_vehicle_below_the_lower() -> None:
 
 
 def test_intercept_refuses_a_target_at_the_geofence() -> None:
-    gs = flying(lo=(2.6, 0.0, 1.0))
+    gs = flying(lo=(1.8, 0.0, 1.0))
     with pytest.raises(ScenarioError, match=r"to the geofence along \(0\.4, 0\.0, 0\.0\)"):
         ScenarioRun(INTERCEPT, PAIR, gs, 1.0)
 
@@ -85,12 +85,12 @@ def test_intercept_moves_the_target_then_launches_the_chaser_and_stops_inside_th
     assert gs.stations["quad1"].mode is Mode.IDLE
     msgs = run.step(2.0)
     assert run.state == RUN_INTERCEPT and gs.stations["quad1"].mode is Mode.INTERCEPT
-    # 2.7 m of travel to x = 3 − 0.3 (the fence margin), 6.75 s at 0.4 m/s
-    run.step(1.0 + 2.7 / 0.4 - 0.1)
+    # 2 m of travel to x = 3 − 1 (room to brake the caught stack), 5 s at 0.4 m/s
+    run.step(1.0 + 2.0 / 0.4 - 0.1)
     assert np.allclose(lo.vel_sp, (0.4, 0.0, 0.0))
-    msgs = run.step(1.0 + 2.7 / 0.4 + 0.01)
+    msgs = run.step(1.0 + 2.0 / 0.4 + 0.01)
     assert any("stops at the end of its run" in m for m in msgs)
-    assert np.allclose(lo.pos_sp, (2.7, 0.0, 1.0)) and np.allclose(lo.vel_sp, 0.0)
+    assert np.allclose(lo.pos_sp, (2.0, 0.0, 1.0)) and np.allclose(lo.vel_sp, 0.0)
     # the stop is a target manoeuvre: the chaser's schedule goes back to its low gains
     sched = gs.stations["quad1"].scheduler
     assert sched is not None and sched.stage.name == "reacquire"

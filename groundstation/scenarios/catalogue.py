@@ -75,7 +75,8 @@ class LiveScenario:
     after: tuple[AfterCoupling, ...]
     upper_flying: bool  # the upper must already fly above the lower (else: armed is enough)
     target_velocity_m_s: tuple[float, float, float] | None = None  # the lower's set point moves
-    travel_m: float = 0.0  # ... this far at most (and never out of the geofence) [m]
+    travel_m: float = 0.0  # ... this far at most, and stops `fence_margin_m` inside the fence [m]
+    fence_margin_m: float = 1.0  # room to brake the stack caught at speed (≤ 0.4 m) and more
     chaser_delay_s: float = 0.0  # the interception starts this long after the scenario [s]
     timeout_s: float = 60.0  # not coupled by then: both hold, the scenario ends [s]
     figure: str = ""

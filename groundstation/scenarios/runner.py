@@ -40,8 +40,18 @@ def plan_for(scenario: LiveScenario, pair: PairConfig) -> CouplingPlan:
     )
 
 
-def after_coupling(gs: GroundStation, upper: str, a: AfterCoupling, t: float) -> str | None:
-    """One post-capture action on the coupled stack's upper station; what it did, or None."""
+def after_coupling(
+    gs: GroundStation,
+    upper: str,
+    a: AfterCoupling,
+    t: float,
+    fence: Geofence | None = None,
+    margin_m: float = 0.3,
+) -> str | None:
+    """One post-capture action on the coupled stack's upper station; what it did, or None.
+
+    With a ``fence`` a "goto" is kept ``margin_m`` inside it (the live runner; the lockstep
+    scenarios fly in free space)."""
     st = gs.stations[upper]
     if not gs.is_coupled(upper):
         return None
@@ -50,6 +60,9 @@ def after_coupling(gs: GroundStation, upper: str, a: AfterCoupling, t: float) ->
         return "the stack lands"
     base = st.track.pos if a.relative else np.zeros(3)
     pos = base + np.asarray(a.position, dtype=float)
+    if fence is not None:
+        for i, (lo, hi) in enumerate((fence.x, fence.y, fence.z)):
+            pos[i] = min(max(pos[i], lo + margin_m), hi - margin_m)
     gs.goto(t, upper, (float(pos[0]), float(pos[1]), float(pos[2])), st.yaw_sp)
     return f"the stack flies to ({pos[0]:.2f}, {pos[1]:.2f}, {pos[2]:.2f}) m"
 
@@ -92,7 +105,8 @@ class ScenarioRun:
         self._after = sorted(scenario.after, key=lambda a: a.delay_s)
         self._moving_until: float | None = None
         self._stop_at: tuple[float, float, float] | None = None
-        self.check(geofence or Geofence())
+        self.fence = geofence or Geofence()
+        self.check(self.fence)
 
     # -- start -------------------------------------------------------------------------
     def check(self, fence: Geofence) -> None:
@@ -125,7 +139,7 @@ class ScenarioRun:
             v = np.asarray(sc.target_velocity_m_s, dtype=float)
             speed = float(np.linalg.norm(v))
             start = lo.track.pos.copy()
-            travel = _travel_inside(start, v / speed, sc.travel_m, fence, margin=0.3)
+            travel = _travel_inside(start, v / speed, sc.travel_m, fence, sc.fence_margin_m)
             if travel < 0.5:
                 raise ScenarioError(
                     f"{sc.name}: {p.lower} has {travel:.2f} m to the geofence along "
@@ -190,7 +204,7 @@ class ScenarioRun:
                 msgs.append(f"scenario {sc.name}: done ({p.upper} {up.mode.value})")
                 return msgs
             while self._after and t >= self.coupled_t + self._after[0].delay_s - 1e-9:
-                what = after_coupling(gs, p.upper, self._after.pop(0), t)
+                what = after_coupling(gs, p.upper, self._after.pop(0), t, self.fence)
                 if what:
                     msgs.append(f"scenario {sc.name}: {what}")
         return msgs
