@@ -169,7 +169,7 @@ class OperatorRequests:
         for n in names:
             st = self.station(n)
             if st.scheduler is not None:  # a schedule runs: retune the stage in force
-                self.event(t, "info", f"{n}: {st.scheduler.retune(gains)}", n)
+                self.event(t, "info", f"{st.scheduler.retune(gains)} for {n}", n)
                 continue
             st.hl_params = replace(st.hl_params, gains=gains)
             st.controller.params = st.hl_params

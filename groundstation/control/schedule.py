@@ -112,7 +112,10 @@ class Scheduler:
         stages = list(self.schedule.stages)
         stages[self.i] = replace(stages[self.i], gains=gains)
         self.schedule = replace(self.schedule, stages=tuple(stages))
-        return f"gain schedule {self.schedule.name}: stage {self.stage.name} retuned"
+        return (
+            f"gain schedule {self.schedule.name}: stage {self.stage.name} retuned "
+            f"(kp {gains.kp}, kd {gains.kd})"
+        )
 
     def notify(self, t: float, event: str) -> list[str]:
         """A named event; restarts the schedule at the stage it names, if any."""
