@@ -18,7 +18,7 @@ CORES  := groundstation/control groundstation/protocol groundstation/station.py 
           firmware_emu/aero.py firmware_emu/wake.py firmware_emu/impact.py \
           firmware_emu/world_coupling.py firmware_emu/sim_coupling.py firmware_emu/rotations.py \
           firmware_emu/link_model.py firmware_emu/firmware.py firmware_emu/sim_link.py \
-          groundstation/fleet.py groundstation/station_types.py
+          groundstation/fleet.py groundstation/station_types.py groundstation/scenarios
 
 .PHONY: demo sim test lint typecheck pytest bench clean venv firmware
 
@@ -30,9 +30,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-# The operator's TUI on two emulated vehicles (ptys, 5 s calibration); q or ctrl+q quits.
+# The operator's TUI on two emulated vehicles (ptys, 5 s calibration), a coupling pair (s:
+# scenarios); ctrl+q quits.
 demo: $(STAMP)
-	$(VENV)/bin/groundstation --emulate --vehicles 2
+	$(VENV)/bin/groundstation --emulate --vehicles 2 --pair quad1:quad2
 
 # Headless: a lockstep scenario, its log, CSV and figure in logs/.
 sim: $(STAMP)
