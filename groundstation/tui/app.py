@@ -7,13 +7,11 @@ bindings, the poll timer, and the routing. `run_tui(client)` is the entry point 
 
 from __future__ import annotations
 
-import math
 import time
 from collections import deque
 from collections.abc import Callable
 from typing import Any, ClassVar
 
-from rich.text import Text
 from textual import on
 from textual.app import App, ComposeResult
 from textual.binding import Binding, BindingsMap, BindingType
@@ -40,19 +38,18 @@ from groundstation.tui.bindings import (
     NUDGE_YAW_DEG,
     replay_bindings,
 )
-from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected
-from groundstation.tui.replay_controls import ReplayControls, clamp_speed
+from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected, describe
+from groundstation.tui.replay_actions import REPLAY_REFUSAL, ReplayActions
+from groundstation.tui.replay_controls import ReplayControls
+from groundstation.tui.status import status_text
 from groundstation.tui.widgets.event_log import EventLog
 from groundstation.tui.widgets.help_screen import HelpScreen
 from groundstation.tui.widgets.replay_bar import ReplayBar
 from groundstation.tui.widgets.scenario_panel import ScenarioPanel
 from groundstation.tui.widgets.vehicle_column import VehicleColumn, column_id
 
-SILENT_AFTER_S = 1.0  # no snapshot for this long: the header says so, loudly
-REPLAY_REFUSAL = "replay: logs cannot be commanded"
 
-
-class QuadlinkApp(App[None], inherit_bindings=False):
+class QuadlinkApp(ReplayActions, App[None], inherit_bindings=False):
     CSS_PATH = "quadlink.tcss"
     AUTO_FOCUS = None  # letters are commands; a field takes them only when the operator clicks it
     ENABLE_COMMAND_PALETTE = False
@@ -208,29 +205,11 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         self._show_status()
 
     def _show_status(self) -> None:
-        snap = self.snapshot
-        t = Text()
-        t.append(f" {self.title} ", "bold reverse")
-        # alarms first: the bar is cut at the right on narrow terminals
-        if self._last_snapshot_wall is not None:
-            silent = self.clock() - self._last_snapshot_wall
-            if silent > SILENT_AFTER_S:
-                t.append(f" NO DATA FROM RUNTIME {silent:.1f} s ", "bold white on red")
-        if self.client_error:
-            t.append(f" {self.client_error} ", "bold white on red")
-        if snap is None:
-            waited = self.clock() - self._started_wall
-            t.append(f"  waiting for the runtime… {waited:4.1f} s", "yellow")
-        else:
-            t.append(f"  t {snap.t:7.1f} s", "bold")
-            t.append(f"  HL {snap.hl_rate_hz:5.1f} Hz", "")
-            if snap.hl_period_error_p99_s is not None:
-                p99 = snap.hl_period_error_p99_s
-                t.append(f" p99 err {p99 * 1e3:.1f} ms", "bold red" if p99 > 2e-3 else "dim")
-            if snap.hl_overruns:
-                t.append(f" overruns {snap.hl_overruns}", "bold red")
-            t.append("  scenario ", "dim")
-            t.append(snap.scenario or "none", "bold cyan" if snap.scenario else "dim")
+        now = self.clock()
+        silent = None if self._last_snapshot_wall is None else now - self._last_snapshot_wall
+        t = status_text(
+            self.title, self.snapshot, silent, self.client_error, now - self._started_wall
+        )
         if t.plain != self._status_plain:  # fixed-size bar: repaint it, never re-layout
             self._status_plain = t.plain
             self.status_bar.update(t, layout=False)
@@ -336,40 +315,6 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         bindings = [b for b in self.help_bindings if isinstance(b, Binding)]
         self.push_screen(HelpScreen(bindings))
 
-    # ------------------------------------------------------------------ replay
-    def _replay_did(self, what: str | None = None) -> None:
-        """After a replay key: log what it did and repaint the bar at once; the panels follow
-        at the next poll (not polled here: two polls at once could both remount the columns)."""
-        if what is not None:
-            self.log_event(None, "op", what)
-        if self.replay_bar is not None:
-            self.replay_bar.refresh_from_client()
-
-    def action_replay_toggle(self) -> None:
-        if self.replay is not None:
-            self.replay.toggle()
-            self._replay_did("replay " + ("playing" if self.replay.playing else "paused"))
-
-    def action_replay_speed(self, factor: float) -> None:
-        if self.replay is not None:
-            self.replay.set_speed(clamp_speed(self.replay.speed * factor))
-            self._replay_did(f"replay speed {self.replay.speed:g}×")
-
-    def action_replay_seek(self, dt: float) -> None:
-        if self.replay is not None:
-            rc = self.replay
-            rc.seek(rc.t - rc.timeline.t0 + dt)
-            self._replay_did()
-
-    def action_replay_next_event(self) -> None:
-        if self.replay is not None:
-            if not self.replay.next_event():
-                self.log_event(None, "info", "replay: no further event in the log")
-            self._replay_did()
-
-    def action_refuse_live(self, binding_id: str) -> None:
-        self.log_event(None, "warning", f"REFUSED {binding_id}: {REPLAY_REFUSAL} (live only)")
-
     async def action_scenarios(self) -> None:
         if self.scenario_panel.display:
             self.scenario_panel.close()
@@ -385,24 +330,6 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         if not self.shutdown_sent:
             self.shutdown_sent = True
             self.send(Shutdown())
-
-
-def describe(request: UiRequest) -> str:
-    """One line for the log: what the operator asked for, in UI units."""
-    if isinstance(request, SetTarget):
-        p = request.position
-        return (
-            f"set point {request.vehicle}: x {p[0]:.2f} y {p[1]:.2f} z {p[2]:.2f} m "
-            f"yaw {math.degrees(request.yaw):.1f}°"
-        )
-    if isinstance(request, VehicleAction):
-        who = "ALL" if request.vehicle == "*" else request.vehicle
-        return f"{request.action.upper() if request.action == 'kill' else request.action} {who}"
-    if isinstance(request, SetGains):
-        return f"gains {request.vehicle}: kp {request.kp} kd {request.kd}"
-    if isinstance(request, StartScenario):
-        return f"start scenario {request.name}"
-    return type(request).__name__.lower()
 
 
 def run_tui(client: RuntimeClient, title: str = "quadlink", **kw: Any) -> None:
