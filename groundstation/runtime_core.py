@@ -2,7 +2,7 @@
 send, events, answers, log records and UI snapshots out. Time is an argument everywhere.
 
     handle(t, request) ─► validation, mode changes, commands (acknowledged, retried)
-    on_rx(t, vehicle, bytes) ─► telemetry, acks, heartbeats; latency from echoed seqs
+    on_rx(t, vehicle, bytes) ─► telemetry, acks, heartbeats; latency (runtime_downlink.py)
     on_mocap(t, vehicle, frame), on_link(t, vehicle, state, detail)
     tick(t) ─► GroundStation.tick (every vehicle's high-level step) ─► set point frames
     take_output(t, vehicle) → bytes for the port;  drain() → events, results, log records
@@ -43,21 +43,16 @@ from groundstation.mcaplog.topics import EVENTS_TOPIC
 from groundstation.mocap import MocapFrame
 from groundstation.protocol import v2
 from groundstation.protocol.messages import (
-    ACK_REASON_TEXT,
-    AckReason,
-    CommandAck,
     CommandKind,
     Heartbeat,
-    Telemetry,
-    VehicleMode,
 )
-from groundstation.runtime_requests import ACTIONS, OperatorRequests
+from groundstation.runtime_downlink import Downlink
+from groundstation.runtime_requests import ACTIONS
 from groundstation.runtime_vehicle import (
     LogRecord,
     PendingRequest,
     VehicleLink,
     VehicleState,
-    autopilot_payload,
     describe,
     link_stats,
     ns,
@@ -74,7 +69,7 @@ from groundstation.validation import ValidationError
 _LEVELS = {"info": LogLevel.INFO, "warning": LogLevel.WARNING, "error": LogLevel.ERROR}
 
 
-class StationCore(OperatorRequests):
+class StationCore(Downlink):
     """The ground station's runtime logic for a set of vehicles (see the module docstring)."""
 
     def __init__(
@@ -169,96 +164,6 @@ class StationCore(OperatorRequests):
         self.log.append(
             LogRecord(v.topics.mocap_pose, t, pose_in_frame(ns(frame.t), p, 0.0, 0.0, frame.yaw))
         )
-
-    def on_rx(self, t: float, name: str, data: bytes) -> None:
-        v = self.v[name]
-        if not data:
-            return
-        v.rx_bytes.add(t, len(data))
-        v.rx_last_t = t
-        self.log.append(LogRecord(v.topics.serial_rx, t, raw_payload(t, data)))
-        if v.decoder is None:
-            return
-        for msg in v.decoder.feed(data):
-            v.rx_frames.add(t)
-            if isinstance(msg, Telemetry):
-                self._telemetry(t, v, msg)
-            elif isinstance(msg, CommandAck):
-                self._ack(t, v, msg)
-            elif isinstance(msg, Heartbeat):
-                v.heartbeat_t = t
-
-    def _telemetry(self, t: float, v: VehicleState, m: Telemetry) -> None:
-        prev = v.telemetry
-        if prev is not None and m.t < prev.t - 0.5:
-            self.event(
-                t,
-                "warning",
-                f"{v.name}: vehicle restarted (its clock went from {prev.t:.1f} s to {m.t:.1f} s)",
-                v.name,
-            )
-            v.latency.reset()
-            prev = None
-        v.telemetry, v.telemetry_t = m, t
-        v.armed = m.armed  # the downlink is in order: this frame left after any earlier ack
-        v.latency.telemetry(t, m.t, m.last_seq, m.last_seq_t)
-        self.log.append(
-            LogRecord(
-                v.topics.autopilot,
-                t,
-                autopilot_payload(t, m),
-            )
-        )
-        st = self.station(v.name)
-        if prev is None:
-            self.event(
-                t,
-                "warning" if m.failsafe.value else "info",
-                f"{v.name}: telemetry: {m.mode.name.lower()}, armed {m.armed}, "
-                f"failsafe {m.failsafe.name}"
-                + (f", calibration {m.calibration_remaining_s:.1f} s left" if m.led_on else ""),
-                v.name,
-            )
-        else:
-            if prev.failsafe is not m.failsafe:
-                lvl = "info" if m.failsafe.value == 0 else "error"
-                self.event(t, lvl, f"{v.name}: failsafe {m.failsafe.name}", v.name)
-            if prev.mode is VehicleMode.CALIBRATING and m.mode is not VehicleMode.CALIBRATING:
-                self.event(t, "info", f"{v.name}: calibrated, ready to arm", v.name)
-            if prev.armed != m.armed:
-                self.event(t, "info", f"{v.name}: {'armed' if m.armed else 'disarmed'}", v.name)
-        if not m.armed and st.mode is not Mode.IDLE and not self._arm_pending(v):
-            st.idle()
-            self.event(
-                t,
-                "warning",
-                f"{v.name}: vehicle not armed (failsafe {m.failsafe.name}): station idle; "
-                "re-arm to fly",
-                v.name,
-            )
-
-    def _arm_pending(self, v: VehicleState) -> bool:
-        return any(p.command.kind is CommandKind.ARM for p in v.pending.values())
-
-    def _ack(self, t: float, v: VehicleState, ack: CommandAck) -> None:
-        p = v.pending.get(ack.seq & 0xFF)
-        if p is None or p.command.kind is not ack.kind:
-            return
-        del v.pending[ack.seq & 0xFF]
-        kind = ack.kind.name.lower()
-        if ack.accepted:
-            if ack.kind is CommandKind.ARM:
-                v.armed = True  # before the next telemetry says so
-            elif ack.kind in (CommandKind.DISARM, CommandKind.KILL):
-                v.armed = False
-            extra = f" ({ack.reason})" if ack.reason else ""
-            self._resolve(t, v, p, True, f"{v.name}: {kind} accepted{extra}")
-            return
-        reason = ack.reason or ACK_REASON_TEXT.get(ack.reason_code or AckReason.OTHER, "")
-        tl = v.telemetry
-        if ack.reason_code is AckReason.CALIBRATING and tl is not None and tl.led_on:
-            reason += f" ({tl.calibration_remaining_s:.1f} s left)"
-        self._resolve(t, v, p, False, f"{v.name}: {kind} refused by the vehicle: {reason}")
 
     # ----------------------------------------------------------------- the tick
     def service(self, t: float) -> None:
