@@ -15,18 +15,36 @@ which slightly lowers the compression ratio.
 
 from __future__ import annotations
 
-import json
-import math
 import os
+import struct
+import sys
 import time
+import zlib
+from array import array
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any
+from typing import IO, Any, Literal
 
 import numpy as np
-from mcap.writer import CompressionType, Writer
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import (
+    Channel,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    McapRecord,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
+from mcap.writer import MCAP0_MAGIC, CompressionType, Writer
 
+from groundstation.mcaplog import fastjson
 from groundstation.mcaplog.payloads import log_message
 from groundstation.mcaplog.schemas import (
     MESSAGE_ENCODING,
@@ -42,37 +60,264 @@ DEFAULT_CHUNK_SIZE = 256 * 1024  # bytes of uncompressed records before a chunk 
 DEFAULT_FLUSH_INTERVAL_S = 1.0  # wall-clock seconds between forced chunk ends
 
 
-def _jsonable(obj: Any) -> Any:
-    """`json.dumps` default hook: numpy scalars/arrays and other sequences to plain JSON."""
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, set | frozenset):
-        return sorted(obj)
-    raise TypeError(f"cannot JSON-encode {type(obj).__name__}: convert it to numbers/lists")
-
-
-def _sanitize(obj: Any) -> Any:
-    """Replace non-finite floats (JSON has no NaN/inf) with None, recursively."""
-    if isinstance(obj, float | np.floating):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.ndarray):
-        return _sanitize(obj.tolist())
-    if isinstance(obj, Mapping):
-        return {k: _sanitize(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_sanitize(v) for v in obj]
-    return obj
-
-
 def encode_json(payload: Mapping[str, Any]) -> bytes:
     """Compact JSON; numpy values converted; NaN/inf become null (JSON cannot carry them)."""
-    try:
-        text = json.dumps(payload, separators=(",", ":"), allow_nan=False, default=_jsonable)
-    except ValueError:  # a NaN or inf somewhere: take the slow path
-        text = json.dumps(_sanitize(payload), separators=(",", ":"), default=_jsonable)
-    return text.encode()
+    return fastjson.dumps(payload)
+
+
+_MSG_HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, log, publish
+_MSG_INDEX_HEAD = struct.Struct("<BQHI")  # opcode, record length, channel, records length
+_CHUNK_HEAD = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
+_OP_MESSAGE = int(Opcode.MESSAGE)
+_OP_MESSAGE_INDEX = int(Opcode.MESSAGE_INDEX)
+_OP_CHUNK = int(Opcode.CHUNK)
+_BIG_ENDIAN = sys.byteorder == "big"
+
+
+def _record(rec: McapRecord) -> bytes:
+    b = RecordBuilder()
+    rec.write(b)
+    return bytes(b.end())
+
+
+class McapRecordWriter:
+    """The subset of `mcap.writer.Writer` that LogWriter uses, with a fast message path.
+
+    It writes the same bytes as `mcap.writer.Writer(stream, chunk_size, compression)` with the
+    library's defaults (all indexes, repeated schemas and channels, statistics, summary
+    offsets, chunk and summary CRCs, no data-section CRC) for the same calls: the rare records
+    (header, schemas, channels, metadata, summary) go through the library's own record classes,
+    and only the per-message work is done here: one `struct.pack` of the message header into
+    the chunk's `bytearray`, the message index kept as an `array('Q')` per channel and packed
+    once per chunk. (mcap 1.6's writer builds a `Message` dataclass and makes ~10 calls per
+    message, ~10 us of the ~25 us a logged message cost; this does it in ~1 us.)
+    tests/test_mcaplog_speed.py checks the byte identity against the library.
+    """
+
+    def __init__(
+        self,
+        stream: IO[bytes],
+        chunk_size: int = 1024 * 1024,
+        compression: CompressionType = CompressionType.ZSTD,
+    ) -> None:
+        self._stream = stream
+        self._chunk_size = chunk_size
+        if compression == CompressionType.ZSTD:
+            import zstandard
+
+            self._compression = "zstd"
+            self._compress: Callable[[bytes], bytes] = zstandard.ZstdCompressor().compress
+        elif compression == CompressionType.LZ4:
+            import lz4.frame
+
+            self._compression = "lz4"
+            self._compress = lz4.frame.compress
+        else:
+            self._compression = ""
+            self._compress = bytes
+        self._pos = 0
+        self._schemas: list[Schema] = []
+        self._channels: list[Channel] = []
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        # the chunk in progress
+        self._chunk = bytearray()
+        self._chunk_messages = 0
+        self._chunk_start = 0
+        self._chunk_end = 0
+        self._index: dict[int, array[int]] = {}  # channel -> log_time, offset, log_time, ...
+        # statistics
+        self._message_count = 0
+        self._start_time = 0
+        self._end_time = 0
+        self._channel_counts: dict[int, int] = {}
+        self._chunk_count = 0
+        self._metadata_count = 0
+
+    def _write(self, data: bytes) -> None:
+        self._stream.write(data)
+        self._pos += len(data)
+
+    def start(self, profile: str = "", library: str = "") -> None:
+        self._pos = self._stream.tell()
+        self._write(MCAP0_MAGIC)
+        self._write(_record(Header(profile, library)))
+
+    def register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        schema = Schema(id=len(self._schemas) + 1, data=data, encoding=encoding, name=name)
+        self._schemas.append(schema)
+        self._chunk += _record(schema)
+        self._maybe_finalize_chunk()
+        return schema.id
+
+    def register_channel(
+        self,
+        topic: str,
+        message_encoding: str,
+        schema_id: int,
+        metadata: dict[str, str] | None = None,
+    ) -> int:
+        channel = Channel(
+            id=len(self._channels) + 1,
+            topic=topic,
+            message_encoding=message_encoding,
+            schema_id=schema_id,
+            metadata=dict(metadata or {}),
+        )
+        self._channels.append(channel)
+        self._chunk += _record(channel)
+        self._maybe_finalize_chunk()
+        return channel.id
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        self._metadata_count += 1
+        rec = _record(Metadata(name=name, metadata=data))
+        self._metadata_indexes.append(MetadataIndex(offset=self._pos, length=len(rec), name=name))
+        self._write(rec)
+
+    def add_message(
+        self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
+    ) -> None:
+        chunk = self._chunk
+        offset = len(chunk)
+        chunk += _MSG_HEAD.pack(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time,
+                                publish_time)  # fmt: skip
+        chunk += data
+        idx = self._index.get(channel_id)
+        if idx is None:
+            idx = self._index[channel_id] = array("Q")
+        idx.append(log_time)
+        idx.append(offset)
+        if self._chunk_messages == 0 or log_time < self._chunk_start:
+            self._chunk_start = log_time
+        if log_time > self._chunk_end:
+            self._chunk_end = log_time
+        self._chunk_messages += 1
+        if self._message_count == 0 or log_time < self._start_time:
+            self._start_time = log_time
+        if log_time > self._end_time:
+            self._end_time = log_time
+        self._message_count += 1
+        counts = self._channel_counts
+        counts[channel_id] = counts.get(channel_id, 0) + 1
+        if len(chunk) > self._chunk_size:
+            self._finalize_chunk()
+
+    def _maybe_finalize_chunk(self) -> None:
+        if len(self._chunk) > self._chunk_size:
+            self._finalize_chunk()
+
+    def _finalize_chunk(self) -> None:
+        if self._chunk_messages == 0:
+            return
+        self._chunk_count += 1
+        data = bytes(self._chunk)
+        compressed = self._compress(data)
+        name = self._compression.encode()
+        body_len = 8 + 8 + 8 + 4 + 4 + len(name) + 8 + len(compressed)
+        head = (
+            _CHUNK_HEAD.pack(_OP_CHUNK, body_len, self._chunk_start, self._chunk_end, len(data),
+                             zlib.crc32(data))
+            + struct.pack("<I", len(name)) + name + struct.pack("<Q", len(compressed))
+        )  # fmt: skip
+        chunk_start = self._pos
+        self._write(head)
+        self._write(compressed)
+        index_start = self._pos
+        offsets: dict[int, int] = {}
+        parts: list[bytes] = []
+        n = 0
+        for cid, idx in self._index.items():
+            if _BIG_ENDIAN:  # pragma: no cover
+                idx.byteswap()
+            entries = idx.tobytes()
+            offsets[cid] = index_start + n
+            rec = _MSG_INDEX_HEAD.pack(_OP_MESSAGE_INDEX, 6 + len(entries), cid, len(entries))
+            parts.append(rec)
+            parts.append(entries)
+            n += len(rec) + len(entries)
+        self._write(b"".join(parts))
+        self._chunk_indexes.append(
+            ChunkIndex(
+                message_start_time=self._chunk_start,
+                message_end_time=self._chunk_end,
+                chunk_start_offset=chunk_start,
+                chunk_length=len(head) + len(compressed),
+                message_index_offsets=offsets,
+                message_index_length=n,
+                compression=self._compression,
+                compressed_size=len(compressed),
+                uncompressed_size=len(data),
+            )
+        )
+        self._chunk = bytearray()
+        self._chunk_messages = 0
+        self._chunk_start = 0
+        self._chunk_end = 0
+        self._index = {}
+
+    def flush(self) -> None:
+        """End the chunk in progress (if it has messages) and flush the stream."""
+        self._finalize_chunk()
+        self._stream.flush()
+
+    def finish(self) -> None:
+        """The last chunk, data end, summary and footer, as `mcap.writer.Writer.finish`."""
+        self._finalize_chunk()
+        self._write(_record(DataEnd(data_section_crc=0)))
+        summary_start = self._pos
+        b = RecordBuilder()
+        offsets: list[SummaryOffset] = []
+
+        def group(opcode: Opcode, records: list[Any]) -> None:
+            start = b.count
+            for r in records:
+                r.write(b)
+            offsets.append(
+                SummaryOffset(
+                    group_opcode=opcode,
+                    group_start=summary_start + start,
+                    group_length=b.count - start,
+                )
+            )
+
+        group(Opcode.SCHEMA, self._schemas)
+        group(Opcode.CHANNEL, self._channels)
+        stats = Statistics(
+            attachment_count=0,
+            channel_count=len(self._channels),
+            channel_message_counts=self._channel_counts,
+            chunk_count=self._chunk_count,
+            message_count=self._message_count,
+            metadata_count=self._metadata_count,
+            message_start_time=self._start_time,
+            message_end_time=self._end_time,
+            schema_count=len(self._schemas),
+        )
+        group(Opcode.STATISTICS, [stats])
+        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        group(Opcode.ATTACHMENT_INDEX, [])
+        group(Opcode.METADATA_INDEX, self._metadata_indexes)
+        summary_offset_start = summary_start + b.count
+        for o in offsets:
+            o.write(b)
+        summary = bytes(b.end())
+        crc = zlib.crc32(summary)
+        crc = zlib.crc32(
+            struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, summary_offset_start),
+            crc,
+        )
+        self._write(summary)
+        self._write(
+            _record(
+                Footer(
+                    summary_start=summary_start,
+                    summary_offset_start=summary_offset_start,
+                    summary_crc=crc,
+                )
+            )
+        )
+        self._write(MCAP0_MAGIC)
 
 
 class LogWriter:
@@ -80,6 +325,10 @@ class LogWriter:
 
     Schemas and channels are registered lazily on first use of a topic. `clock` (seconds,
     monotonic) and `flush_interval_s` are injectable so tests can force a flush.
+
+    `backend`: "fast" (default) encodes with `fastjson` (orjson) and writes records with
+    `McapRecordWriter`; "mcap" is the previous path (stdlib `json` and `mcap.writer.Writer`),
+    kept for benchmarks and cross-checks. Both write the same records and the same values.
     """
 
     def __init__(
@@ -94,6 +343,7 @@ class LogWriter:
         validate: bool = False,
         metadata: Mapping[str, str] | None = None,
         opener: Callable[[Path], IO[bytes]] | None = None,
+        backend: Literal["fast", "mcap"] = "fast",
     ) -> None:
         self.path = Path(path)
         self._clock = clock
@@ -107,7 +357,17 @@ class LogWriter:
             if opener is None
             else opener(self.path)
         )
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._writer: McapRecordWriter | Writer
+        if backend == "fast":
+            self._writer = McapRecordWriter(self._file, chunk_size, CompressionType.ZSTD)
+            self._encode: Callable[[Any], bytes] = fastjson.dumps
+        elif backend == "mcap":
+            self._writer = Writer(
+                self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD
+            )
+            self._encode = fastjson.dumps_stdlib
+        else:
+            raise ValueError(f"unknown backend {backend!r} (fast or mcap)")
         self._writer.start(profile=profile, library="quadlink-mcaplog")
         if metadata:
             self._writer.add_metadata("quadlink", dict(metadata))
@@ -162,10 +422,10 @@ class LogWriter:
         if not isinstance(log_time_ns, int | np.integer) or log_time_ns < 0:
             raise McapLogError(f"log_time_ns must be a non-negative int, got {log_time_ns!r}")
         cid = self._channel(topic)
-        data = encode_json(payload)
+        data = self._encode(payload)
         if self._validate:
             schema_name = schema_for_topic(topic)
-            errors = validation_errors(json.loads(data), SCHEMAS[schema_name])
+            errors = validation_errors(fastjson.loads(data), SCHEMAS[schema_name])
             if errors:
                 raise McapLogError(f"payload on {topic} violates {schema_name}: {errors}")
         seq = self._sequence[cid] = self._sequence[cid] + 1
