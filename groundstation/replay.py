@@ -11,6 +11,7 @@ last poll. UI requests are refused (a replay cannot fly anything), politely.
 from __future__ import annotations
 
 import bisect
+import math
 import re
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -23,11 +24,13 @@ from groundstation.bus import (
     LinkView,
     RequestResult,
     RuntimeClient,
+    ScheduleView,
     Snapshot,
     UiRequest,
     VehicleView,
 )
 from groundstation.mcaplog import EVENTS_TOPIC, LoggedMessage, read_messages
+from groundstation.scenarios.catalogue import INTERCEPT_SCHEDULE, JOINT_SCHEDULE
 
 SPEED_MIN, SPEED_MAX = 0.1, 50.0
 _LEVELS = {0: "info", 1: "info", 2: "info", 3: "warning", 4: "error", 5: "error"}
@@ -54,6 +57,11 @@ def _fold(v: dict[str, Any], stream: str, d: dict[str, Any]) -> None:
         v["position"] = (float(p["x"]), float(p["y"]), float(p["z"]))
     elif stream == "station":
         v["station_mode"] = str(d["mode"])
+        stage = d.get("gain_stage")
+        if stage != v.get("gain_stage"):
+            v["gain_stage"], v["stage_since"] = stage, v.get("_t")
+        if isinstance(d.get("gains"), dict):
+            v["gains"] = d["gains"]
         v["position_sp"] = _xyz(d["position_setpoint"])
         v["yaw_sp"] = float(d.get("yaw_setpoint") or 0.0)
         v["velocity"] = v.get("velocity") or _xyz(d["velocity_estimate"])
@@ -81,7 +89,29 @@ def _fold(v: dict[str, Any], stream: str, d: dict[str, Any]) -> None:
         v["link"] = d
 
 
-def _view(name: str, v: dict[str, Any]) -> VehicleView:
+def _schedule(v: dict[str, Any], t_log: float | None) -> ScheduleView | None:
+    """The gain schedule in force, from the station records (stages from the catalogue)."""
+    stage_path = v.get("gain_stage")
+    if not stage_path or "/" not in stage_path:
+        return None
+    name, stage = stage_path.split("/", 1)
+    known = {s.name: s for s in (INTERCEPT_SCHEDULE, JOINT_SCHEDULE)}.get(name)
+    stages = tuple(s.name for s in known.stages) if known else (stage,)
+    i = stages.index(stage) if stage in stages else 0
+    adv = known.stages[i].advance if known and stage in stages else None
+    g = v.get("gains") or {}
+    kp = tuple(float(x) for x in g.get("kp", (math.nan,) * 3))
+    kd = tuple(float(x) for x in g.get("kd", (math.nan,) * 3))
+    since = v.get("stage_since")
+    return ScheduleView(
+        name, stage, i, stages,
+        0.0 if t_log is None or since is None else max(0.0, t_log - since),
+        (kp[0], kp[1], kp[2]), (kd[0], kd[1], kd[2]),
+        "" if adv is None or i + 1 >= len(stages) else adv.describe(),
+    )  # fmt: skip
+
+
+def _view(name: str, v: dict[str, Any], t_log: float | None = None) -> VehicleView:
     ln = v.get("link", {})
     link = LinkView(
         url=str(ln.get("url", "replay")),
@@ -118,6 +148,7 @@ def _view(name: str, v: dict[str, Any]) -> VehicleView:
         thrust_cmd_n=v.get("thrust_cmd_n"),
         thrust_cmd_us=v.get("thrust_cmd_us"),
         saturated=bool(v.get("saturated", False)),
+        schedule=_schedule(v, t_log),
     )
 
 
@@ -161,13 +192,14 @@ class Timeline:
                 v = state.setdefault(parts[1], {})
                 if parts[2] == "truth/state":
                     v["truth"] = True
+                v["_t"] = m.log_time_ns / 1e9
                 _fold(v, parts[2], m.data)
         self._cache = (k, state)
         return state
 
     def snapshot(self, t: float) -> Snapshot:
         state = self._state(t)
-        views = tuple(_view(n, state.get(n, {})) for n in self.vehicles)
+        views = tuple(_view(n, state.get(n, {}), t) for n in self.vehicles)
         return Snapshot(t=t - self.t0, vehicles=views, hl_rate_hz=20.0, log_path=self.name)
 
     def events_between(self, t_a: float, t_b: float) -> list[EventRecord]:

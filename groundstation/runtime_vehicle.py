@@ -150,6 +150,7 @@ def station_payload(
     t: float, tk: StationTick, st: VehicleStation, sent: bool, age: float | None
 ) -> dict[str, Any]:
     """The /<vehicle>/station record of one tick."""
+    g = st.hl_params.gains if st.scheduler is None else st.scheduler.gains
     return {
         "t": t,
         "mode": tk.mode.value,
@@ -162,7 +163,8 @@ def station_payload(
         "mocap_age_s": age,
         "gain_stage": None
         if st.scheduler is None
-        else (f"{st.scheduler.schedule.name}/{st.scheduler.stage.name}"),
+        else f"{st.scheduler.schedule.name}/{st.scheduler.stage.name}",
+        "gains": {"kp": list(g.kp), "kd": list(g.kd)},
     }
 
 

@@ -16,6 +16,8 @@ import pytest
 
 from groundstation.cli import main
 from groundstation.mcaplog import read_messages, summary
+from groundstation.replay import Timeline
+from groundstation.scenarios.catalogue import DOCK
 
 FLIGHTS = Path(__file__).resolve().parent.parent / "flights"
 OFFSET_M = 0.15  # the pair file's linkage offset
@@ -89,6 +91,15 @@ def test_static_coupling_couples_in_real_time_and_the_stack_lands(
         "intercept/launch", "intercept/reacquire", "intercept/pursuit", "intercept/dock",
         "joint/moderate", "joint/aggressive",
     ]  # fmt: skip
+    # replayed, the log shows the stage in force and its gains at any time
+    dock_t = next(
+        t for t, d in _rows(gs_log, "/quad1/station") if d["gain_stage"] == "intercept/dock"
+    )
+    tl = Timeline.from_files([gs_log])
+    view = next(v for v in tl.snapshot(dock_t + 0.5).vehicles if v.name == "quad1")
+    assert view.schedule is not None and view.schedule.stage == "dock"
+    assert view.schedule.kp == DOCK.kp and view.schedule.stage_index == 3
+    assert view.schedule.in_stage_s == pytest.approx(0.5, abs=0.06)
     modes = [d["mode"] for _, d in _rows(gs_log, "/quad2/station")]
     assert "coupled" in modes and modes[-1] == "idle"
     events = [d["message"] for _, d in _rows(gs_log, "/events")]

@@ -261,6 +261,14 @@ _STATION_STATE = _obj(
             "type": ["string", "null"],
             "description": "gain schedule and stage in force (intercept/dock, joint/moderate)",
         },
+        "gains": {
+            "type": "object",
+            "description": "position PD gains in force: kp [1/s²], kd [1/s] per axis",
+            "properties": {
+                "kp": {"type": "array", "items": {"type": "number"}},
+                "kd": {"type": "array", "items": {"type": "number"}},
+            },
+        },
     },
     required=["t", "mode", "position_estimate", "velocity_estimate", "position_setpoint", "sent"],
     additional=True,
