@@ -3,13 +3,15 @@
 Thesis 2.3.2; THESIS-NOTES §7. The impact model (pull-in disturbance, momentum transfer,
 eqs. 2.14–2.17) is in `firmware_emu.impact` and re-exported here. Vehicle 1 is the upper (chase)
 vehicle, vehicle 2 the lower one. The coupled body a successful capture produces is built by
-`firmware_emu.coupling.couple_bodies`. Pure functions and frozen data; SI units; z up.
+`firmware_emu.coupling.couple_bodies`; its initial motion (CG, V3 and body rates) follows from
+linear and angular momentum (`firmware_emu.impact.inelastic_capture`). Pure functions and frozen
+data; SI units; z up.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
@@ -23,9 +25,18 @@ from firmware_emu.coupling import (
     CoupledBody,
     CouplingAssembly,
     CouplingError,
+    assembly_arm_m,
     couple_bodies,
+    with_assembly,
 )
-from firmware_emu.impact import GAP_TOL_M, Disturbance, capture_disturbance, momentum_transfer
+from firmware_emu.impact import (
+    GAP_TOL_M,
+    BodyMotion,
+    Disturbance,
+    capture_disturbance,
+    inelastic_capture,
+    momentum_transfer,
+)
 from firmware_emu.vehicles import G, VehicleParams
 
 
@@ -95,18 +106,26 @@ class CaptureFailure(Enum):
 
 @dataclass(frozen=True, eq=False)
 class RigidState:
-    """Position [m], velocity [m/s] (inertial) and body→inertial rotation of one vehicle's CG."""
+    """Position [m], velocity [m/s] (inertial), body→inertial rotation and body rates [rad/s]
+    of one vehicle's CG (the point its plant state tracks)."""
 
     position_m: np.ndarray
     velocity_m_s: np.ndarray
     attitude: np.ndarray
+    rates_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @staticmethod
-    def of(position: npt.ArrayLike, velocity: npt.ArrayLike, attitude: npt.ArrayLike) -> RigidState:
+    def of(
+        position: npt.ArrayLike,
+        velocity: npt.ArrayLike,
+        attitude: npt.ArrayLike,
+        rates: npt.ArrayLike = (0.0, 0.0, 0.0),
+    ) -> RigidState:
         return RigidState(
             np.asarray(position, dtype=float).reshape(3),
             np.asarray(velocity, dtype=float).reshape(3),
             np.asarray(attitude, dtype=float).reshape(3, 3),
+            np.asarray(rates, dtype=float).reshape(3),
         )
 
 
@@ -128,8 +147,11 @@ class CaptureResult:
     envelope: CaptureEnvelope
     disturbance: Disturbance | None
     v3_m_s: np.ndarray | None  # initial velocity of the coupled body (combined CG)
-    position_m: np.ndarray | None  # initial position of the combined CG (upper holds station)
+    position_m: np.ndarray | None  # initial position of the combined CG (at contact)
     coupled: CoupledBody | None
+    # initial body rates of the coupled body (its axes = the upper's), from angular momentum
+    rates_rad_s: np.ndarray | None = None
+    kinetic_energy_loss_j: float = math.nan  # kinetic energy the capture dissipates
 
 
 def attempt_capture(
@@ -152,12 +174,18 @@ def attempt_capture(
     in order: range/side, tilt, miss, then the pull-in (`capture_disturbance`) for escape, bounce
     and lateral drift (``miss + v_lat · t_contact``). On success the lower seats concentrically
     (the discs self-centre; a residual offset within the limit is neglected) at the measured
-    relative yaw; the coupled body starts at the upper's attitude, with its CG placed by the
-    station-holding upper and velocity V3 from `momentum_transfer` (group masses). Angular
-    momentum is not transferred: the caller chooses the coupled body's initial rates.
+    relative yaw and the coupled body starts at the upper's attitude. Its initial motion is a
+    perfectly inelastic rigid capture (`inelastic_capture`) of the two groups (vehicle + its
+    assembly) at contact: the lower as the pull-in leaves it (moved ``gap`` along the upper's
+    z_b, velocity ``v2 + v_d``, the thesis's 2.16; in the world the gap is ~0 and v_d ~0), each
+    group's CG ``m_a a/(m_v + m_a)`` from its vehicle's CG toward the other (the shift
+    `with_assembly` does not model in free flight), with its `with_assembly` inertia and body
+    rates. The combined CG does not jump, V3 is the total momentum over m1 + m2 (equal to
+    `momentum_transfer` when the rates are zero) and the body rates follow from the total
+    angular momentum about the combined CG (spins plus orbital terms) and the coupled body's
+    full inertia tensor.
     """
     R1, R2 = upper_state.attitude, lower_state.attitude
-    m1 = upper.mass_kg + assembly.mass_kg
     m2 = lower.mass_kg + assembly.mass_kg
     env = capture_envelope(assembly, m2, restitution, hold_safety)
     f1 = upper_state.position_m + R1 @ np.array([0.0, 0.0, -0.5 * offset_m])
@@ -195,6 +223,7 @@ def attempt_capture(
             v3_m_s=None,
             position_m=None,
             coupled=None,
+            rates_rad_s=None,
             **metrics,
         )
 
@@ -235,10 +264,10 @@ def attempt_capture(
     body = couple_bodies(
         upper, lower, offset_m, yaw, lower_active, assembly, vehicle_height_m=vehicle_height_m
     )
-    v3 = momentum_transfer(
-        m1, upper_state.velocity_m_s, m2, lower_state.velocity_m_s, dist.v_d_inertial_m_s
+    before = contact_groups(
+        upper, lower, upper_state, lower_state, gap, dist, offset_m, assembly, vehicle_height_m
     )
-    p_c = upper_state.position_m - R1 @ np.asarray(body.upper.cg_offset_m)
+    after = inelastic_capture(before, np.asarray(body.inertia_full_kg_m2), R1)
     return CaptureResult(
         True,
         None,
@@ -246,14 +275,64 @@ def attempt_capture(
         final_miss_m=final_miss,
         envelope=env,
         disturbance=dist,
-        v3_m_s=v3,
-        position_m=p_c,
+        v3_m_s=after.velocity_m_s,
+        position_m=after.position_m,
         coupled=body,
+        rates_rad_s=after.rates_rad_s,
+        kinetic_energy_loss_j=sum(b.kinetic_energy() for b in before) - after.kinetic_energy(),
         **metrics,
     )
 
 
+def contact_groups(
+    upper: VehicleParams,
+    lower: VehicleParams,
+    upper_state: RigidState,
+    lower_state: RigidState,
+    gap_m: float,
+    disturbance: Disturbance,
+    offset_m: float = DEFAULT_LINKAGE_OFFSET_M,
+    assembly: CouplingAssembly = DEFAULT_ASSEMBLY,
+    vehicle_height_m: float = HORC_HEIGHT_M,
+) -> tuple[BodyMotion, BodyMotion]:
+    """The two groups (vehicle + assembly) as rigid bodies at the instant of contact.
+
+    Group CG ``m_a a/(m_v + m_a)`` along the vehicle's z axis toward the other vehicle
+    (``a = assembly_arm_m``), inertia about it `with_assembly`'s, velocity ``v + R (ω × e)``.
+    The lower is taken where the pull-in leaves it: moved ``gap_m`` along the upper's z_b (faces
+    touching) with ``v_d`` (`Disturbance.v_d_inertial_m_s`) added to its velocity.
+    """
+    R1 = upper_state.attitude
+    a = assembly_arm_m(offset_m, vehicle_height_m)
+    out = []
+    for params, st, sign, shift, v_d in (
+        (upper, upper_state, -1.0, np.zeros(3), np.zeros(3)),
+        (
+            lower,
+            lower_state,
+            1.0,
+            gap_m * R1[:, 2],
+            np.asarray(disturbance.v_d_inertial_m_s, dtype=float),
+        ),
+    ):
+        fly = with_assembly(params, assembly, offset_m, vehicle_height_m)
+        e = np.array([0.0, 0.0, sign * assembly.mass_kg * a / fly.mass_kg])
+        R = st.attitude
+        out.append(
+            BodyMotion.of(
+                fly.mass_kg,
+                fly.inertia_kg_m2,
+                st.position_m + shift + R @ e,
+                st.velocity_m_s + v_d + R @ np.cross(st.rates_rad_s, e),
+                R,
+                st.rates_rad_s,
+            )
+        )
+    return out[0], out[1]
+
+
 __all__ = [
+    "BodyMotion",
     "CaptureEnvelope",
     "CaptureFailure",
     "CaptureResult",
@@ -262,5 +341,7 @@ __all__ = [
     "attempt_capture",
     "capture_disturbance",
     "capture_envelope",
+    "contact_groups",
+    "inelastic_capture",
     "momentum_transfer",
 ]

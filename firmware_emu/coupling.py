@@ -36,6 +36,9 @@ HORC_HEIGHT_M = 0.11  # HORC quad height, thesis table 4.3 (0.26 × 0.26 × 0.11
 # 0.15 m = 2.4 rotor radii below the upper ones, where the slipstream is 96 % contracted
 # (wake.slipstream), the thesis's assumption that the lower works in the vena contracta.
 DEFAULT_LINKAGE_OFFSET_M = 0.15
+# Products of inertia the diagonal-only plant may drop, relative to the largest principal
+# moment: rounding only (the vertical linkage gives ~1e-20 kg·m², 1e-18 of the moments).
+DIAGONAL_REL_TOL = 1e-10
 
 
 class CouplingError(ValueError):
@@ -145,6 +148,11 @@ class CoupledBody:
 
     ``params`` has its origin at the combined CG and the upper's body axes; its
     ``inertia_kg_m2`` is the diagonal of ``inertia_full_kg_m2``, the full parallel-axis tensor.
+    The plant (`dynamics.Plant`) integrates principal axes only: build it from
+    `integrator_params`, which refuses a tensor with products of inertia instead of dropping them.
+    Products appear only with a lateral linkage offset or, at a relative yaw that is not a
+    multiple of 90°, a vehicle with Ixx ≠ Iyy; the world's captures seat the lower on the upper's
+    axis and every registered vehicle has Ixx = Iyy, so they never do there (tests show it).
     """
 
     params: VehicleParams
@@ -158,6 +166,23 @@ class CoupledBody:
         """Largest |product of inertia|, which the diagonal-only integrator drops (0 on z axis)."""
         I = np.asarray(self.inertia_full_kg_m2)
         return float(np.max(np.abs(I - np.diag(np.diag(I)))))
+
+    def integrator_params(self) -> VehicleParams:
+        """``params`` for the diagonal-inertia integrator, after checking nothing is dropped.
+
+        Raises `CouplingError` if a product of inertia exceeds ``DIAGONAL_REL_TOL`` × the largest
+        principal moment (the plant would silently integrate the wrong rotation dynamics).
+        """
+        I = np.asarray(self.inertia_full_kg_m2)
+        off = self.off_diagonal_max_kg_m2
+        if off > DIAGONAL_REL_TOL * float(np.max(np.abs(np.diag(I)))):
+            raise CouplingError(
+                f"the coupled inertia has products of inertia up to {off:.3e} kg·m² (lateral "
+                "linkage offset, or a relative yaw with Ixx ≠ Iyy); the plant integrates "
+                "diagonal inertia only and would drop them: couple on the vertical axis with "
+                "vehicles of Ixx = Iyy, or give dynamics.Plant the full tensor"
+            )
+        return self.params
 
     @property
     def rotor_owner(self) -> tuple[str, ...]:

@@ -1,13 +1,16 @@
 """Impact model of the magnet capture (thesis 2.3.2, eqs. 2.14–2.17).
 
 The pull-in of the lower vehicle by the magnets (a short secondary integration, cross-checked by
-work–energy) and the momentum transfer that gives the coupled body's initial velocity. Used by
-`firmware_emu.capture`. Pure functions and frozen data; SI units; z up.
+work–energy), the momentum transfer that gives the coupled body's initial velocity, and the
+perfectly inelastic rigid capture (`inelastic_capture`) that keeps linear AND angular momentum
+and so gives its initial body rates too. Used by `firmware_emu.capture`. Pure functions and
+frozen data; SI units; z up.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -104,3 +107,90 @@ def momentum_transfer(
     """
     V1a, v2a, vda = (np.asarray(x, dtype=float) for x in (V1, v2, v_d_inertial))
     return (m1 * V1a + m2 * (v2a + vda)) / (m1 + m2)
+
+
+# ---------------------------------------------------------------------------
+# Perfectly inelastic rigid capture: linear and angular momentum
+
+
+@dataclass(frozen=True, eq=False)
+class BodyMotion:
+    """Mass, inertia and motion of one rigid body at an instant.
+
+    ``inertia_kg_m2`` (3 × 3) is about the body's CG in its body axes; ``attitude`` is the
+    body→inertial rotation; position [m] and velocity [m/s] are the CG's, inertial; ``rates_rad_s``
+    the angular velocity in body axes [rad/s].
+    """
+
+    mass_kg: float
+    inertia_kg_m2: np.ndarray
+    position_m: np.ndarray
+    velocity_m_s: np.ndarray
+    attitude: np.ndarray
+    rates_rad_s: np.ndarray
+
+    @staticmethod
+    def of(
+        mass_kg: float,
+        inertia_kg_m2: npt.ArrayLike,
+        position_m: npt.ArrayLike,
+        velocity_m_s: npt.ArrayLike,
+        attitude: npt.ArrayLike,
+        rates_rad_s: npt.ArrayLike,
+    ) -> BodyMotion:
+        inertia = np.asarray(inertia_kg_m2, dtype=float)
+        if inertia.shape == (3,):
+            inertia = np.diag(inertia)
+        return BodyMotion(
+            float(mass_kg),
+            inertia.reshape(3, 3),
+            np.asarray(position_m, dtype=float).reshape(3),
+            np.asarray(velocity_m_s, dtype=float).reshape(3),
+            np.asarray(attitude, dtype=float).reshape(3, 3),
+            np.asarray(rates_rad_s, dtype=float).reshape(3),
+        )
+
+    def momentum(self) -> np.ndarray:
+        """Linear momentum ``m v`` [kg·m/s], inertial."""
+        return self.mass_kg * self.velocity_m_s
+
+    def angular_momentum(self, point_m: npt.ArrayLike = (0.0, 0.0, 0.0)) -> np.ndarray:
+        """Angular momentum about a fixed inertial point [kg·m²/s], inertial axes:
+        spin ``R I ω`` plus orbital ``m (p − point) × v``."""
+        r = self.position_m - np.asarray(point_m, dtype=float)
+        spin = self.attitude @ (self.inertia_kg_m2 @ self.rates_rad_s)
+        return spin + self.mass_kg * np.cross(r, self.velocity_m_s)
+
+    def kinetic_energy(self) -> float:
+        """``½ m v·v + ½ ωᵀ I ω`` [J]."""
+        v, w = self.velocity_m_s, self.rates_rad_s
+        return 0.5 * self.mass_kg * float(v @ v) + 0.5 * float(w @ self.inertia_kg_m2 @ w)
+
+
+def inelastic_capture(
+    bodies: Sequence[BodyMotion], inertia_kg_m2: npt.ArrayLike, attitude: npt.ArrayLike
+) -> BodyMotion:
+    """The one rigid body that perfectly inelastic contact makes of ``bodies``.
+
+    The contact impulses are internal, so the combined CG does not jump and the total linear
+    momentum P and angular momentum L are kept (energy is lost): CG ``c = Σ mᵢ pᵢ / M``,
+    ``V = P / M``, and, about c, ``L = Σ (Rᵢ Iᵢ ωᵢ + mᵢ (pᵢ − c) × vᵢ)`` gives the body rates
+    ``ω = I⁻¹ Rᵀ L`` of the combined body of inertia ``inertia_kg_m2`` (full 3 × 3 tensor about
+    its CG, in its body axes ``attitude``). Its kinetic energy ``½ M V² + ½ Lᵀ (R I Rᵀ)⁻¹ L`` is
+    the least any motion with this P and L can have; when ``inertia_kg_m2`` is the bodies' own
+    mass distribution about c, it is at most the bodies' total.
+    """
+    if not bodies:
+        raise CouplingError("no bodies to combine")
+    m_t = sum(b.mass_kg for b in bodies)
+    c = sum((b.mass_kg * b.position_m for b in bodies), np.zeros(3)) / m_t
+    p = sum((b.momentum() for b in bodies), np.zeros(3))
+    L = sum((b.angular_momentum(c) for b in bodies), np.zeros(3))
+    inertia = np.asarray(inertia_kg_m2, dtype=float).reshape(3, 3)
+    if not np.allclose(inertia, inertia.T, rtol=1e-12, atol=0.0) or np.any(
+        np.linalg.eigvalsh(0.5 * (inertia + inertia.T)) <= 0.0
+    ):
+        raise CouplingError(f"inertia {inertia.tolist()} is not symmetric positive definite")
+    R = np.asarray(attitude, dtype=float).reshape(3, 3)
+    w = np.linalg.solve(inertia, R.T @ L)
+    return BodyMotion(m_t, inertia, c, p / m_t, R, w)

@@ -14,9 +14,14 @@ Model, in the order the world applies it (pure functions of the plants' states):
 * **Contact.** When the lower face reaches the upper face plane (gap ≤ 0 along the upper's z_b)
   within ``contact_radius_m`` laterally, `capture.attempt_capture` judges the contact with the
   envelope (tilt, lateral miss, impact speed). At contact the secondary pull-in integration has
-  zero length (v_d = 0), so ``V3 = (m1 V1 + m2 V2)/(m1 + m2)``: linear momentum is conserved
-  exactly (the world test checks it). Success: one coupled plant replaces the two (state from the
-  combined CG, the upper's attitude and body rates, V3; rotor speeds carried over). Failure: the
+  zero length (v_d = 0), and the capture is perfectly inelastic (`impact.inelastic_capture`):
+  total linear and angular momentum are conserved, kinetic energy is lost. Success: one coupled
+  plant replaces the two: CG where the two groups' combined CG was, the upper's attitude,
+  ``V3 = (m1 V1 + m2 V2)/(m1 + m2)`` of the group CGs, body rates ``ω = I⁻¹ Rᵀ L`` from the
+  total angular momentum about the combined CG (both spins ``R_i I_i ω_i`` and the orbital
+  terms ``m_i r_i × v_i``) and the coupled body's full inertia; rotor speeds carried over. The
+  plant integrates principal axes only, so `CoupledBody.integrator_params` refuses a tensor with
+  products of inertia (none for the vertical linkage of vehicles with Ixx = Iyy). Failure: the
   faces bounce with the envelope's restitution along the upper's z_b (momentum conserving) and
   the magnets keep pulling; a later contact is a new attempt.
 * **Wake.** A lower vehicle's rotors under an upper one get `wake.wake_thrust_factors`, from the
@@ -78,7 +83,8 @@ class CaptureEvent:
 
 
 def rigid_state(y: np.ndarray) -> RigidState:
-    return RigidState.of(y[0:3], y[3:6], rotation_zyx(float(y[6]), float(y[7]), float(y[8])))
+    R = rotation_zyx(float(y[6]), float(y[7]), float(y[8]))
+    return RigidState.of(y[0:3], y[3:6], R, y[9:12])
 
 
 def faces(cfg: CouplingConfig, yu: np.ndarray, yl: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -185,17 +191,20 @@ def couple(
     """The coupled plant a successful capture starts (see the module docstring)."""
     body = res.coupled
     assert body is not None and res.position_m is not None and res.v3_m_s is not None
-    n = body.params.n_rotors
+    assert res.rates_rad_s is not None
+    params = body.integrator_params()  # refuses products of inertia the plant would drop
+    n = params.n_rotors
     y0 = np.zeros(N_RIGID + n)
     y0[0:3] = res.position_m
     y0[3:6] = res.v3_m_s
-    y0[6:12] = yu[6:12]
+    y0[6:9] = yu[6:9]  # the coupled axes are the upper's
+    y0[9:12] = res.rates_rad_s  # from the total angular momentum (capture.attempt_capture)
     y0[N_RIGID : N_RIGID + 4] = yu[N_RIGID : N_RIGID + 4]
     if n > 4:
         y0[N_RIGID + 4 :] = yl[N_RIGID : N_RIGID + 4]
     # The stack stands on the lower vehicle: its CG may not go below the ground.
     gz = None if ground_z is None else ground_z - body.lower.cg_offset_m[2]
-    plant = Plant(body.params, y0, dt=plant_dt, ground_z=gz)
+    plant = Plant(params, y0, dt=plant_dt, ground_z=gz)
     plant.t = t
     return CoupledPair(cfg, body, plant, t, y0.copy())
 
@@ -226,7 +235,7 @@ def attempt(
     su = rigid_state(yu)
     sl0 = rigid_state(yl)
     shift = (gap - 1e-9) * su.attitude[:, 2]  # to just touching (1 nm gap)
-    sl = RigidState.of(sl0.position_m + shift, sl0.velocity_m_s, sl0.attitude)
+    sl = RigidState.of(sl0.position_m + shift, sl0.velocity_m_s, sl0.attitude, sl0.rates_rad_s)
     res = attempt_capture(
         upper,
         lower,

@@ -85,14 +85,27 @@ def test_momentum_is_conserved_across_capture_in_the_world() -> None:
     assert m_t == pytest.approx(2 * M_GROUP)
     dt = ev.t - t0
     assert before == pytest.approx(p0 + np.array([0, 0, -m_t * G * dt]), abs=2e-3)
-    # at capture: m1 V1 + m2 V2 = (m1 + m2) V3 (the 1 nm of pull-in left adds ~1e-7 m/s)
+    # at capture: m1 V1 + m2 V2 = (m1 + m2) V3 (the 1 nm of pull-in left adds ~1e-7 m/s); the
+    # group CGs' velocities v + R (ω × e) add nothing here: both spin alike (tests below)
     assert m_t * pair.state0[3:6] == pytest.approx(before, rel=1e-6)
-    # the coupled state: the upper's attitude, CG below the upper by its offset
+    # the coupled state: the upper's attitude, CG where the two groups' CG was (it does not jump:
+    # the lower seats its ~1 mm miss sideways, so the upper moves half that, not 0)
     R = rotation_zyx(*pair.state0[6:9])
     assert pytest.approx(ev.upper_state.attitude) == R
-    assert pair.state0[0:3] == pytest.approx(
-        ev.upper_state.position_m - R @ np.asarray(pair.body.upper.cg_offset_m)
+    su, sl = ev.upper_state, ev.lower_state
+    z_u = su.attitude[:, 2]
+    gap = -float(
+        z_u @ (sl.position_m + sl.attitude[:, 2] * OFFSET / 2 - su.position_m + z_u * OFFSET / 2)
     )
+    assert -1e-3 < gap <= 0.0  # penetration ≤ v dt, undone before the capture
+    p_lower = sl.position_m + (gap - 1e-9) * z_u
+    cg = 0.5 * (su.position_m + p_lower)  # equal groups, each CG 5.7 mm toward the other
+    cg += 0.5 * DEFAULT_ASSEMBLY.mass_kg * 0.065 / M_GROUP * (sl.attitude[:, 2] - z_u)
+    assert pair.state0[0:3] == pytest.approx(cg, abs=1e-9)
+    held = ev.upper_state.position_m - R @ np.asarray(pair.body.upper.cg_offset_m)
+    jump = float(np.linalg.norm(pair.state0[0:3] - held))
+    assert jump == pytest.approx(0.5 * ev.result.miss_m, rel=0.05)  # not 0: the old rule
+    assert jump > 4e-4
     assert ev.result.relative_yaw_rad == pytest.approx(0.5, abs=1e-3)
 
 
