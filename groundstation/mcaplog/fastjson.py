@@ -9,7 +9,10 @@ can differ from the stdlib's in spelling only (`0.00001` for `1e-05`, UTF-8 inst
 `\\u00e9`): both write the shortest repr that round-trips, so every parsed value is identical.
 
 `loads` parses with orjson and falls back to `json.loads` for what orjson rejects (the
-`NaN`/`Infinity` literals, ints beyond 64 bits), so foreign logs still read.
+`NaN`/`Infinity` literals), so foreign logs still read. One difference remains: an integer
+beyond 64 bits (|n| >= 2**64, or < -2**63) comes back from orjson as a float where
+`json.loads` gives an int; no quadlink schema carries such integers (log times are in the
+MCAP record, payload timestamps are sec/nsec).
 """
 
 from __future__ import annotations

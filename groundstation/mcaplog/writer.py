@@ -345,6 +345,8 @@ class LogWriter:
         opener: Callable[[Path], IO[bytes]] | None = None,
         backend: Literal["fast", "mcap"] = "fast",
     ) -> None:
+        if backend not in ("fast", "mcap"):
+            raise ValueError(f"unknown backend {backend!r} (fast or mcap)")
         self.path = Path(path)
         self._clock = clock
         self._flush_interval_s = flush_interval_s
@@ -361,13 +363,11 @@ class LogWriter:
         if backend == "fast":
             self._writer = McapRecordWriter(self._file, chunk_size, CompressionType.ZSTD)
             self._encode: Callable[[Any], bytes] = fastjson.dumps
-        elif backend == "mcap":
+        else:
             self._writer = Writer(
                 self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD
             )
             self._encode = fastjson.dumps_stdlib
-        else:
-            raise ValueError(f"unknown backend {backend!r} (fast or mcap)")
         self._writer.start(profile=profile, library="quadlink-mcaplog")
         if metadata:
             self._writer.add_metadata("quadlink", dict(metadata))
