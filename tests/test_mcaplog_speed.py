@@ -293,3 +293,48 @@ def test_unknown_backend_is_refused(tmp_path: pathlib.Path) -> None:
         LogWriter(tmp_path / "x.mcap", backend="nope")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="backend"):
         list(read_messages(tmp_path / "x.mcap", backend="nope"))  # type: ignore[arg-type]
+
+
+# --- payload builders -----------------------------------------------------------------------
+
+
+def _old_vehicle_state(t: Any, pos: Any, vel: Any, eu: Any, br: Any, ms: Any) -> dict[str, Any]:
+    """The builder as it was (float() of every element), the reference for the fast one."""
+
+    def xyz(v: Any) -> dict[str, float]:
+        return {"x": float(v[0]), "y": float(v[1]), "z": float(v[2])}
+
+    return {
+        "t": float(t),
+        "position": xyz(pos),
+        "velocity": xyz(vel),
+        "euler": {"roll": float(eu[0]), "pitch": float(eu[1]), "yaw": float(eu[2])},
+        "body_rates": {"p": float(br[0]), "q": float(br[1]), "r": float(br[2])},
+        "motor_speeds": [float(w) for w in ms],
+    }
+
+
+VECTORS: list[Any] = [
+    np.array([0.1, -0.0, 1e-300]),
+    np.array([0.1, 0.2, 0.3], dtype=np.float32),
+    np.array([1, 2, 3]),
+    (0, 1, 2),
+    [np.float64(0.5), np.float32(0.25), 3],
+    np.arange(16.0)[3:6],
+]
+
+
+@pytest.mark.parametrize("v", VECTORS, ids=range(len(VECTORS)))
+def test_payload_builders_give_the_values_they_gave_before(v: Any) -> None:
+    from groundstation.mcaplog import pose_in_frame, quaternion_from_euler, vehicle_state
+
+    got = vehicle_state(np.float64(0.5), v, v, v, v, v)
+    ref = _old_vehicle_state(np.float64(0.5), v, v, v, v, v)
+    assert json.dumps(got) == json.dumps(ref)
+    assert all(type(x) is float for x in got["motor_speeds"])
+    pose = pose_in_frame(7, v, *v)
+    assert json.dumps(pose["pose"]["position"]) == json.dumps(ref["position"])
+    q = quaternion_from_euler(*(float(x) for x in v))
+    assert json.dumps(list(pose["pose"]["orientation"].values())) == json.dumps(list(q))
+    with pytest.raises(ValueError, match="3 components"):
+        pose_in_frame(7, np.zeros(4), 0.0, 0.0, 0.0)

@@ -20,9 +20,11 @@ Floats = Sequence[float] | npt.NDArray[np.floating]  # a vector as tuple, list o
 def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> Quaternion:
     """Unit quaternion (x, y, z, w) of the Z-Y-X Euler rotation R = Rz(ψ) Ry(θ) Rx(φ)
     (body → inertial, THESIS-NOTES §1), with w >= 0."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    # halves as Python floats (exact for numpy scalars; Python float arithmetic is faster)
+    hr, hp, hy = float(roll) / 2, float(pitch) / 2, float(yaw) / 2
+    cr, sr = math.cos(hr), math.sin(hr)
+    cp, sp = math.cos(hp), math.sin(hp)
+    cy, sy = math.cos(hy), math.sin(hy)
     w = cy * cp * cr + sy * sp * sr
     x = cy * cp * sr - sy * sp * cr
     y = cy * sp * cr + sy * cp * sr
@@ -40,10 +42,24 @@ def timestamp(t_ns: int) -> dict[str, int]:
     return {"sec": sec, "nsec": nsec}
 
 
-def _xyz(v: Floats) -> dict[str, float]:
+def _floats(v: Floats) -> list[float]:
+    """The components as Python floats: one `tolist()` for a 1-D float array (the values
+    `float(v[i])` would give), `float()` of each element otherwise."""
+    if type(v) is np.ndarray and v.ndim == 1 and v.dtype.kind == "f":
+        out: list[float] = v.tolist()
+        return out
+    return [float(x) for x in v]
+
+
+def _floats3(v: Floats) -> list[float]:
     if len(v) != 3:
         raise ValueError(f"expected 3 components, got {len(v)}")
-    return {"x": float(v[0]), "y": float(v[1]), "z": float(v[2])}
+    return _floats(v)
+
+
+def _xyz(v: Floats) -> dict[str, float]:
+    x, y, z = _floats3(v)
+    return {"x": x, "y": y, "z": z}
 
 
 def pose_in_frame(
@@ -95,15 +111,16 @@ def vehicle_state(
     coupled: bool | None = None,
 ) -> dict[str, Any]:
     """quadlink.VehicleState from SI values (euler = roll, pitch, yaw; rates = p, q, r)."""
+    roll, pitch, yaw = _floats(euler[:3])
+    p, q, r = _floats(body_rates[:3])
     out: dict[str, Any] = {
         "t": float(t),
         "position": _xyz(position),
         "velocity": _xyz(velocity),
-        "euler": {"roll": float(euler[0]), "pitch": float(euler[1]), "yaw": float(euler[2])},
-        "body_rates": {"p": float(body_rates[0]), "q": float(body_rates[1]),
-                       "r": float(body_rates[2])},
-        "motor_speeds": [float(w) for w in motor_speeds],
-    }  # fmt: skip
+        "euler": {"roll": roll, "pitch": pitch, "yaw": yaw},
+        "body_rates": {"p": p, "q": q, "r": r},
+        "motor_speeds": _floats(motor_speeds),
+    }
     if coupled is not None:
         out["coupled"] = bool(coupled)
     return out

@@ -368,6 +368,7 @@ class LogWriter:
                 self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD
             )
             self._encode = fastjson.dumps_stdlib
+        self._add_message = self._writer.add_message
         self._writer.start(profile=profile, library="quadlink-mcaplog")
         if metadata:
             self._writer.add_metadata("quadlink", dict(metadata))
@@ -419,9 +420,17 @@ class LogWriter:
         """Append one message. `log_time_ns` is the (simulation or wall) time in integer ns."""
         if self._closed:
             raise McapLogError(f"write to {topic!r} after the log {self.path} was closed")
-        if not isinstance(log_time_ns, int | np.integer) or log_time_ns < 0:
+        if type(log_time_ns) is int:  # the common case, checked cheaply
+            t = log_time_ns
+        elif isinstance(log_time_ns, int | np.integer):
+            t = int(log_time_ns)
+        else:
+            t = -1
+        if t < 0:
             raise McapLogError(f"log_time_ns must be a non-negative int, got {log_time_ns!r}")
-        cid = self._channel(topic)
+        cid = self._channel_ids.get(topic)
+        if cid is None:
+            cid = self._channel(topic)
         data = self._encode(payload)
         if self._validate:
             schema_name = schema_for_topic(topic)
@@ -429,15 +438,10 @@ class LogWriter:
             if errors:
                 raise McapLogError(f"payload on {topic} violates {schema_name}: {errors}")
         seq = self._sequence[cid] = self._sequence[cid] + 1
-        t = int(log_time_ns)
-        self._writer.add_message(
-            channel_id=cid,
-            log_time=t,
-            data=data,
-            publish_time=t if publish_time_ns is None else int(publish_time_ns),
-            sequence=seq,
-        )
-        self.maybe_flush()
+        # positional: (channel_id, log_time, data, publish_time, sequence) in both backends
+        self._add_message(cid, t, data, t if publish_time_ns is None else int(publish_time_ns), seq)
+        if self._clock() - self._last_flush >= self._flush_interval_s:  # = maybe_flush()
+            self.flush()
 
     def event(
         self,
