@@ -6,7 +6,15 @@ period statistics it prints and its CPU time (rusage from wait4). The baseline i
 200 Hz sleep loop in this process measured the same way, so the ratios show what the
 emulator's work adds to the scheduler's own jitter on this machine.
 
-    .venv/bin/python benchmarks/serve_loop.py [--seconds 10]
+    .venv/bin/python benchmarks/serve_loop.py [--seconds 10] [--emu "CMD"]
+
+``--emu`` runs another build of the emulator (e.g. ``"env PYTHONPATH=/tmp/old
+.venv/bin/python -m firmware_emu.cli"``) for before/after comparisons on the same machine
+load. The emulator's own report also says why its late ticks were late (work over budget or
+a late wake-up); it is printed as is. The machine's load average is printed too: on a busy
+2-core machine the scheduler's wake-up latency, not the emulator, sets the p99. ``--fifo``
+runs the emulator (``chrt -f 10``) and the baseline under SCHED_FIFO, where privileges allow,
+so the numbers show the emulator's own jitter with other processes out of the way.
 """
 
 from __future__ import annotations
@@ -14,6 +22,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import shlex
 import signal
 import subprocess
 import sys
@@ -27,7 +36,8 @@ from groundstation.protocol import v2
 from groundstation.protocol.messages import Setpoint
 
 BIN = Path(sys.executable).parent
-PERIOD_RE = re.compile(r"p50 ([\d.]+) ms, p99 ([\d.]+) ms")
+PERIOD_RE = re.compile(r"p50 ([\d.]+) ms, p99 ([\d.]+) ms(?:, max ([\d.]+) ms)?")
+EMU = [str(BIN / "firmware-emu")]
 
 
 def baseline(seconds: float, dt: float = 0.005) -> tuple[float, float]:
@@ -46,13 +56,16 @@ def baseline(seconds: float, dt: float = 0.005) -> tuple[float, float]:
     return float(np.percentile(err, 50)), float(np.percentile(err, 99))
 
 
-def run(vehicles: int, seconds: float) -> tuple[float, float, float]:
-    """(p50 ms, p99 ms, CPU fraction of one core) of the emulator under a 20 Hz stream."""
+def run(
+    vehicles: int, seconds: float, emu: list[str] = EMU
+) -> tuple[float, float, float, float, str]:
+    """(p50 ms, p99 ms, max ms, CPU fraction of one core, the emulator's loop report) of the
+    emulator under a 20 Hz stream."""
     import serial
 
     with tempfile.TemporaryDirectory() as d:
         proc = subprocess.Popen(
-            [str(BIN / "firmware-emu"), "serve", "--vehicles", str(vehicles),
+            [*emu, "serve", "--vehicles", str(vehicles),
              "--calibration-s", "1", "--log", f"{d}/b.mcap", "--link-dir", f"{d}/links",
              "--mocap-port", "14599"],
             stdout=subprocess.PIPE, text=True,
@@ -83,20 +96,39 @@ def run(vehicles: int, seconds: float) -> tuple[float, float, float]:
     if m is None:
         raise RuntimeError(f"no period statistics in the emulator's output: {out!r}")
     cpu = (ru.ru_utime + ru.ru_stime) / (seconds + 1.0)
-    return float(m.group(1)), float(m.group(2)), cpu
+    line = next(ln for ln in out.splitlines() if "loop period error" in ln)
+    mx = float(m.group(3)) if m.group(3) else float("nan")
+    return float(m.group(1)), float(m.group(2)), mx, cpu, line
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--emu", default=None, help="command that runs firmware-emu (default: ours)")
+    ap.add_argument("--vehicles", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--fifo", action="store_true", help="SCHED_FIFO for emulator and baseline")
     args = ap.parse_args()
+    emu = shlex.split(args.emu) if args.emu else EMU
+    if args.fifo:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+        except OSError as e:
+            raise SystemExit(f"--fifo: SCHED_FIFO not permitted here ({e})") from None
+        emu = ["chrt", "-f", "10", *emu]
+        print("scheduling: SCHED_FIFO 10 (emulator and baseline)")
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cpus")
     b50, b99 = baseline(min(args.seconds, 5.0))
+    if args.fifo:  # the client side streams at normal priority, as a ground station would
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
     print(f"baseline: bare 200 Hz sleep loop     p50 {b50:6.3f} ms  p99 {b99:6.3f} ms")
-    for n in (1, 2):
-        p50, p99, cpu = run(n, args.seconds)
+    for n in args.vehicles:
+        p50, p99, mx, cpu, line = run(n, args.seconds, emu)
         ratio = p99 / max(b99, 1e-6)
         print(f"emulator, {n} vehicle(s), 20 Hz in:  p50 {p50:6.3f} ms  p99 {p99:6.3f} ms  "
-              f"CPU {100 * cpu:5.1f} % of a core   p99 vs baseline {ratio:5.1f}x")  # fmt: skip
+              f"max {mx:6.3f} ms  CPU {100 * cpu:5.1f} % of a core   "
+              f"p99 vs baseline {ratio:5.1f}x")  # fmt: skip
+        print(f"  {line}")
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ the loop; the log is closed and the symlinks removed on the way out.
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import signal
 import socket
@@ -203,12 +204,18 @@ def serve(opts: ServeOptions) -> int:
     boundary: dict[str, tuple[bytes, bytes]] = {}  # this tick's firmware rx/reply (fw/trace)
     print("ready", flush=True)
     _warm_up(setups[0][1])
+    gc.collect()
+    gc.freeze()  # the setup's objects (numba, numpy, the world) out of the collector's way
     stop = _Stop()
     old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     dt = world.config.ll_dt
     periods: list[float] = []
+    busy: list[float] = []  # [s] per tick: its work (and flush), start to sleep
+    cpu: list[float] = []  # [s] per tick: the loop thread's CPU time in it
     overruns = 0
     t_wall0 = time.monotonic()
+    tick_start = t_wall0
+    cpu_start = time.thread_time()
     k = 0
     try:
         while not stop.flag:
@@ -256,12 +263,18 @@ def serve(opts: ServeOptions) -> int:
             # real-time pacing: world time follows the wall clock
             due = t_wall0 + k * dt
             now = time.monotonic()
+            if log.tick_done(now, due - now):  # the ~1 s chunk flush, in this tick's slack
+                now = time.monotonic()
+            busy.append(now - tick_start)
+            cpu.append(time.thread_time() - cpu_start)
             if now < due:
                 time.sleep(due - now)
             elif now - due > 0.25:  # far behind (a stall): resynchronise, do not burst
                 overruns += 1
                 t_wall0 = now - k * dt
-            periods.append(time.monotonic())
+            tick_start = time.monotonic()
+            cpu_start = time.thread_time()
+            periods.append(tick_start)
     finally:
         for s, h in old.items():
             signal.signal(s, h)
@@ -269,10 +282,7 @@ def serve(opts: ServeOptions) -> int:
             p.close()
         sock.close()
         if len(periods) > 2:
-            err = np.abs(np.diff(np.array(periods)) - dt) * 1e3
-            msg = (f"loop period error p50 {np.percentile(err, 50):.3f} ms, "
-                   f"p99 {np.percentile(err, 99):.3f} ms over {len(err)} ticks, "
-                   f"{overruns} resyncs")  # fmt: skip
+            msg = loop_report(periods, busy, dt, overruns, cpu)
             log.event(world.t, msg)
             print(msg, flush=True)
         log.close()
@@ -285,6 +295,43 @@ def _warm_up(params: VehicleParams) -> None:
     costs 100–300 ms, which would otherwise be the loop's first, badly late, tick."""
     scratch = Plant(params, Plant.hover_state(params, 1.0))
     scratch.step([params.hover_pulse_us] * params.n_rotors, 0.005)
+
+
+LATE_S = 0.001  # a period off by more than this is a late tick in the report
+
+
+def loop_report(
+    periods: list[float],
+    busy: list[float],
+    dt: float,
+    resyncs: int,
+    cpu: list[float] | None = None,
+) -> str:
+    """The loop's period error (p50, p99, max) and why its late ticks were late.
+
+    Tick i runs from ``periods[i - 1]`` to ``periods[i]`` (monotonic [s]) and works
+    ``busy[i]`` of that before it sleeps (``busy[0]``: the first tick, before ``periods[0]``);
+    ``cpu[i]`` is the thread CPU time it used. A period longer than dt + `LATE_S` is "work
+    over budget" when the tick's work alone overran dt, otherwise "woke late": the tick's work
+    fitted, and the sleep ended late (the scheduler ran something else, or another thread held
+    the GIL).
+    """
+    per = np.diff(np.asarray(periods))
+    err = np.abs(per - dt) * 1e3
+    work = np.asarray(busy[1 : len(per) + 1])
+    late = per > dt + LATE_S
+    over = late & (work > dt - 1e-4)
+    msg = (
+        f"loop period error p50 {np.percentile(err, 50):.3f} ms, "
+        f"p99 {np.percentile(err, 99):.3f} ms, max {err.max():.3f} ms over {len(err)} ticks, "
+        f"{resyncs} resyncs; {int(late.sum())} late > {LATE_S * 1e3:g} ms "
+        f"({int(over.sum())} work over budget, {int((late & ~over).sum())} woke late); "
+        f"tick work p99 {np.percentile(np.asarray(busy) * 1e3, 99):.3f} ms"
+    )
+    if cpu:
+        c = np.asarray(cpu) * 1e3
+        msg += f", tick CPU p99 {np.percentile(c, 99):.3f} max {c.max():.3f} ms"
+    return msg
 
 
 def period_stats(ticks: list[float], dt: float) -> tuple[float, float]:

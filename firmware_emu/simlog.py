@@ -2,22 +2,31 @@
 
 A thin shell over `LogWriter`: it turns the runner's objects into payloads. Simulated time
 in seconds becomes integer nanoseconds of log time.
+
+The firmware boundary (`fw_setup` once, `fw_trace` every 200 Hz tick: bytes in after the link
+model, reply bytes, IMU sample, ESC pulses) makes a log replayable by `firmware-emu replay`,
+lockstep and serve alike. ``fw_trace=False`` leaves it out (smaller, slightly faster logs).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import enum
+import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from firmware_emu.dynamics import N_RIGID
+from firmware_emu.firmware import Firmware
+from firmware_emu.imu import ImuSample
+from firmware_emu.replay import setup_payload, trace_payload
 from firmware_emu.scenarios.base import ScenarioResult
 from firmware_emu.world import SimVehicle
 from groundstation.mcaplog import payloads
 from groundstation.mcaplog.schemas import LogLevel
 from groundstation.mcaplog.topics import SCENARIO_RESULT_TOPIC, VehicleTopics
-from groundstation.mcaplog.writer import LogWriter
+from groundstation.mcaplog.writer import DEFAULT_CHUNK_SIZE, LogWriter
 from groundstation.mocap import MocapFrame
 from groundstation.station import StationTick
 
@@ -39,11 +48,26 @@ def _plain(obj: Any) -> Any:
 class SimLog:
     """Every record a lockstep run produces, into one MCAP file."""
 
-    def __init__(self, path: Path, metadata: dict[str, str] | None = None) -> None:
+    def __init__(
+        self,
+        path: Path,
+        metadata: dict[str, str] | None = None,
+        *,
+        clock: Callable[[], float] = time.monotonic,
+        opener: Callable[[Path], IO[bytes]] | None = None,
+        chunk_size: int = DEFAULT_CHUNK_SIZE,
+        fw_trace: bool = True,
+    ) -> None:
+        """``clock`` decides when the writer ends a chunk (~1 s of it), ``chunk_size`` when a
+        write does; ``opener`` opens the file (a real-time shell passes a background-thread
+        file, see `ServeLog`)."""
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
-        self.writer = LogWriter(path, metadata=metadata)
+        self.writer = LogWriter(
+            path, chunk_size=chunk_size, metadata=metadata, clock=clock, opener=opener
+        )
         self._topics: dict[str, VehicleTopics] = {}
+        self.record_fw_trace = fw_trace
 
     def topics(self, name: str) -> VehicleTopics:
         t = self._topics.get(name)
@@ -80,6 +104,27 @@ class SimLog:
                 },
             )
         self.writer.write(tp.motors, tn, {"t": t, "pulses_us": list(v.pulses_us)})
+
+    def fw_setup(self, t: float, name: str, fw: Firmware) -> None:
+        """How the firmware twin was built (for `firmware-emu replay`)."""
+        if self.record_fw_trace:
+            self.writer.write(self.topics(name).fw_config, ns(t), setup_payload(name, fw))
+
+    def fw_trace(
+        self,
+        t: float,
+        name: str,
+        rx: bytes,
+        reply: bytes,
+        imu: ImuSample | None,
+        pulses: Sequence[float],
+    ) -> None:
+        """The firmware boundary of the tick that started at ``t``: bytes in (after the link
+        model), their reply, the IMU sample in and the pulses out."""
+        if self.record_fw_trace:
+            self.writer.write(
+                self.topics(name).fw_trace, ns(t), trace_payload(t, rx, reply, imu, pulses)
+            )
 
     def hl_tick(self, t: float, name: str, frame: MocapFrame, tick: StationTick) -> None:
         tp = self.topics(name)
