@@ -113,6 +113,9 @@ def run_scenario(
         links[vs.name] = VehicleLink(v.autopilot, spec.link, rng.spawn(1)[0])
         rec.vehicles[vs.name] = VehicleRecord()
     gs = GroundStation(stations)
+    if log is not None:  # how each firmware twin was built (fw/config, for replay)
+        for name, link in links.items():
+            log.fw_setup(0.0, name, link.firmware)
     plan = None
     if cs is not None:
         bare = {vs.name: vs.params for vs in spec.vehicles}
@@ -206,6 +209,10 @@ def run_scenario(
                     rec.events.append((t_flight + p.t, f"{p.vehicle}: push {p.force_n} N"))
         # -- low level and physics ------------------------------------------------------
         world.step()
+        if log is not None:  # the firmware boundary of this tick (fw/trace, for replay)
+            for name, link in links.items():
+                v = world.vehicles[name]
+                log.fw_trace(t, name, link.last_rx, link.last_reply, v.last_imu, v.pulses_us)
         if world.events:  # contacts: captures and failed attempts
             for te, text in world.events:
                 event(te, text)

@@ -67,6 +67,8 @@ class VehicleLink:
         self.last_telemetry: Telemetry | None = None
         self._sent_at: dict[int, float] = {}
         self._local_acks: list[CommandAck] = []
+        self.last_rx = b""  # the firmware boundary of the last tick (for the fw/trace log)
+        self.last_reply = b""
 
     def send(self, t: float, msg: Setpoint | Command) -> None:
         """The station writes a message to its port at time t."""
@@ -88,6 +90,7 @@ class VehicleLink:
         """Advance both directions to time t; returns what reached the station."""
         data = self.uplink.receive(t)
         reply = self.firmware.receive(t, data) + self.firmware.outgoing(t)
+        self.last_rx, self.last_reply = data, reply
         if reply:
             self.downlink.send(t, reply)
         back = self.downlink.receive(t)
