@@ -72,6 +72,7 @@ _OP_MESSAGE = int(Opcode.MESSAGE)
 _OP_MESSAGE_INDEX = int(Opcode.MESSAGE_INDEX)
 _OP_CHUNK = int(Opcode.CHUNK)
 _BIG_ENDIAN = sys.byteorder == "big"
+_NO_TIME = 1 << 64  # above every uint64 log time
 
 
 def _record(rec: McapRecord) -> bytes:
@@ -122,8 +123,7 @@ class McapRecordWriter:
         self._metadata_indexes: list[MetadataIndex] = []
         # the chunk in progress
         self._chunk = bytearray()
-        self._chunk_messages = 0
-        self._chunk_start = 0
+        self._chunk_start = _NO_TIME  # lowest log time in the chunk (_NO_TIME while empty)
         self._chunk_end = 0
         self._index: dict[int, array[int]] = {}  # channel -> log_time, offset, log_time, ...
         # statistics
@@ -178,6 +178,7 @@ class McapRecordWriter:
     def add_message(
         self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
     ) -> None:
+        # the hot path: the file-wide statistics are folded in per chunk (_finalize_chunk)
         chunk = self._chunk
         offset = len(chunk)
         chunk += _MSG_HEAD.pack(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time,
@@ -188,18 +189,10 @@ class McapRecordWriter:
             idx = self._index[channel_id] = array("Q")
         idx.append(log_time)
         idx.append(offset)
-        if self._chunk_messages == 0 or log_time < self._chunk_start:
+        if log_time < self._chunk_start:
             self._chunk_start = log_time
         if log_time > self._chunk_end:
             self._chunk_end = log_time
-        self._chunk_messages += 1
-        if self._message_count == 0 or log_time < self._start_time:
-            self._start_time = log_time
-        if log_time > self._end_time:
-            self._end_time = log_time
-        self._message_count += 1
-        counts = self._channel_counts
-        counts[channel_id] = counts.get(channel_id, 0) + 1
         if len(chunk) > self._chunk_size:
             self._finalize_chunk()
 
@@ -208,9 +201,19 @@ class McapRecordWriter:
             self._finalize_chunk()
 
     def _finalize_chunk(self) -> None:
-        if self._chunk_messages == 0:
+        if not self._index:  # no message in the chunk (maybe schemas or channels: they wait)
             return
         self._chunk_count += 1
+        # the file-wide statistics, as mcap's writer keeps them per message
+        if self._message_count == 0 or self._chunk_start < self._start_time:
+            self._start_time = self._chunk_start
+        if self._chunk_end > self._end_time:
+            self._end_time = self._chunk_end
+        counts = self._channel_counts
+        for cid, idx in self._index.items():  # channels in order of first message, as mcap
+            n = len(idx) // 2
+            counts[cid] = counts.get(cid, 0) + n
+            self._message_count += n
         data = bytes(self._chunk)
         compressed = self._compress(data)
         name = self._compression.encode()
@@ -251,8 +254,7 @@ class McapRecordWriter:
             )
         )
         self._chunk = bytearray()
-        self._chunk_messages = 0
-        self._chunk_start = 0
+        self._chunk_start = _NO_TIME
         self._chunk_end = 0
         self._index = {}
 
