@@ -10,7 +10,11 @@ never disturbs it:
     tick: core.tick(t) → set point frames → ports; resend/expire commands; reopen lost ports
     every 1/snapshot_hz: Snapshot → UI;  always: events and answers → UI, records → MCAP
 
-Timing: `select.select` has microsecond timeouts (epoll's are milliseconds). The log file's
+Timing: `select.select` has microsecond timeouts (epoll's are milliseconds). Input is handled
+until `INPUT_GUARD_S` before a tick; then the loop only sleeps (and spins the last `SPIN_S`),
+and the tick takes what arrived meanwhile first, so handling input never delays a tick. The
+process runs in a session of its own (its own autogroup: the UI's drawing does not share its
+CPU share). `LoopTrace` blames each late tick on a cause (`RunSummary.trace`). The log file's
 chunk flush (zstd, ~1 s of data) is triggered only right after a tick, never just before
 one, and the file itself is written by a background thread (`bgfile`), so a disk that stalls
 never stalls the loop. The pipe to the UI is written by a sender thread from a bounded
@@ -51,10 +55,12 @@ from groundstation.links import Link
 from groundstation.mcaplog import LogWriter
 from groundstation.mocap.udp import UdpMocapSource, open_mocap
 from groundstation.runtime_core import StationCore, VehicleLink, ns
+from groundstation.runtime_loop import LoopTrace
 from groundstation.runtime_stats import PeriodStats
 from groundstation.scenarios.pair import PairConfig
 
-SPIN_S = 0.0005  # busy-wait this close to a tick instead of sleeping and handling input
+SPIN_S = 0.0005  # busy-wait this close to a tick instead of sleeping
+INPUT_GUARD_S = 0.002  # input arriving this close to a tick is handled by the tick, first
 SHUTDOWN_GRACE_S = 0.6  # after Shutdown, wait this long at most for disarm acks
 WARMUP_S = 1.0  # period statistics start after this long
 LATE_WARN_S = 0.005  # a period error above this (or a quarter period) is an event
@@ -102,6 +108,7 @@ class RunSummary:
     reconnects: dict[str, int]
     error: str | None = None
     scheduling: str = "normal"
+    trace: dict[str, Any] = field(default_factory=dict)  # LoopTrace.summary(): late ticks, why
 
 
 RT_PRIORITY = 20  # SCHED_FIFO priority of the runtime's loop thread (1…99)
@@ -215,6 +222,7 @@ class Runtime:
         self._t0 = time.monotonic()
         self._shutdown_t: float | None = None
         self.scheduling = "normal"
+        self.trace = LoopTrace()
 
     def now(self) -> float:
         return time.monotonic() - self._t0
@@ -276,56 +284,82 @@ class Runtime:
         for r in results:
             self.outbox.put(r)
 
+    def _inputs(self) -> tuple[list[Any], bool]:
+        """What to select on; True if some open port has no fd and must be polled."""
+        rlist: list[Any] = []
+        polled = False
+        for link in self.links.values():
+            fd = link.fileno()
+            if fd is not None:
+                rlist.append(fd)
+            elif link.port is not None:
+                polled = True
+        if self.mocap is not None:
+            rlist.append(self.mocap.sock)
+        if self.conn is not None:
+            rlist.append(self.conn)
+        return rlist, polled
+
+    def _handle_input(self, timeout: float) -> bool:
+        """Wait up to `timeout` for input and handle what came; True if something was ready."""
+        rlist, polled = self._inputs()
+        if polled:
+            timeout = min(timeout, 0.002)
+        called = time.monotonic()
+        try:
+            ready, _, _ = select.select(rlist, [], [], timeout)
+        except (InterruptedError, OSError, ValueError):
+            ready = []
+        self.trace.waited(called, timeout, time.monotonic(), bool(ready))
+        if not ready and not polled:
+            return False
+        t = self.now()
+        fds = {r if isinstance(r, int) else r.fileno() for r in ready}
+        if self.mocap is not None and self.mocap.sock.fileno() in fds:
+            for name, frame in self.mocap.poll(t):
+                self.core.on_mocap(t, name, frame)
+        if self.conn is not None and self.conn.fileno() in fds:
+            self._requests(t)
+        self._read_links(t, fds if not polled else None)
+        self._write_links(t)  # kill and other commands go out at once
+        self.trace.handled_input(time.monotonic())
+        return bool(ready)
+
     def _wait_until(self, due: float) -> None:
-        """Handle input until monotonic time `due`; the last `SPIN_S` only spins (input
-        arriving then waits for the tick, so that handling it cannot delay the tick)."""
+        """Handle input until `INPUT_GUARD_S` before monotonic time `due`, then only sleep
+        and, for the last `SPIN_S`, spin: input arriving in the guard waits for the tick
+        (which takes it first), so that handling it cannot delay the tick."""
+        trace = self.trace
         while not self._stop:
             now = time.monotonic()
+            trace.waiting(now)
             remaining = due - now - SPIN_S
             if remaining <= 0.0:
+                trace.spinning(now)
                 while time.monotonic() < due:
                     pass
                 return
-            rlist: list[Any] = []
-            polled = False
-            for link in self.links.values():
-                fd = link.fileno()
-                if fd is not None:
-                    rlist.append(fd)
-                elif link.port is not None:
-                    polled = True
-            if self.mocap is not None:
-                rlist.append(self.mocap.sock)
-            if self.conn is not None:
-                rlist.append(self.conn)
-            timeout = min(remaining, 0.002) if polled else remaining
-            try:
-                ready, _, _ = select.select(rlist, [], [], timeout)
-            except (InterruptedError, OSError, ValueError):
-                ready = []
-            if not ready and not polled:
+            until_guard = due - INPUT_GUARD_S - now
+            if until_guard > 0.0:
+                self._handle_input(until_guard)
                 continue
-            t = self.now()
-            fds = {r if isinstance(r, int) else r.fileno() for r in ready}
-            if self.mocap is not None and self.mocap.sock.fileno() in fds:
-                for name, frame in self.mocap.poll(t):
-                    self.core.on_mocap(t, name, frame)
-            if self.conn is not None and self.conn.fileno() in fds:
-                self._requests(t)
-            self._read_links(t, fds if not polled else None)
-            self._write_links(t)  # kill and other commands go out at once
+            select.select([], [], [], remaining)  # the guard: a plain sleep
+            trace.waited(now, remaining, time.monotonic(), False)
 
     # ----------------------------------------------------------------- the loop
     def run(self) -> RunSummary:
         s = self.settings
         dt = s.dt
         self.scheduling = apply_scheduling(s.scheduling)  # this thread only; the outbox's stays
+        if os.getsid(0) == os.getpid():
+            self.scheduling += ", own session"
         self._t0 = time.monotonic()
         self._service_links(0.0)
         self.core.event(0.0, "info", f"runtime: {s.rate_hz:g} Hz, scheduling {self.scheduling}")
         self._publish()
         gc.collect()
         gc.freeze()  # long-lived setup objects out of the collector's way
+        self.trace.install_gc_hook()
         k = 0
         next_snapshot = 0.0
         next_loop_rec = 1.0
@@ -333,17 +367,20 @@ class Runtime:
         error: str | None = None
         try:
             while not self._stop:
-                self._wait_until(self._t0 + k * dt)
+                due = self._t0 + k * dt
+                self._wait_until(due)
                 if self._stop:
                     break
                 now = time.monotonic()
                 t = now - self._t0
                 if t >= WARMUP_S:  # first-use costs (imports, schemas, first frames) excluded
+                    self.trace.tick(due, now)
                     err = self.period.tick(now)
                     if err is not None and err > max(LATE_WARN_S, 0.25 * dt) and t >= next_late:
                         next_late = t + 1.0  # at most one such warning a second
                         msg = f"HL loop: a period off by {err * 1e3:.1f} ms"
                         self.core.event(t, "warning", msg)
+                self._handle_input(0.0)  # what arrived during the guard, before the tick
                 self.core.tick(t)
                 self._write_links(t)
                 self.core.service(t)
@@ -357,6 +394,7 @@ class Runtime:
                 self._publish()
                 self._flush_clock = t  # the log's chunk flush may happen now, after the tick
                 self.writer.maybe_flush()
+                self.trace.done(time.monotonic())
                 if self.opts.duration_s is not None and t >= self.opts.duration_s:
                     self._begin_shutdown(t)
                     self.core.handle(t, Shutdown())
@@ -398,6 +436,7 @@ class Runtime:
 
     def _finish(self, error: str | None) -> RunSummary:
         t = self.now()
+        self.trace.remove_gc_hook()
         with contextlib.suppress(Exception):
             self.core.loop_record(t, *self._pcts(), self._loop_extra())
             self.core.event(t, "info", f"runtime stopped ({self._stop_reason or 'error'})")
@@ -425,6 +464,7 @@ class Runtime:
             reconnects={n: lk.reconnects for n, lk in self.links.items()},
             error=error,
             scheduling=self.scheduling,
+            trace=self.trace.summary(),
         )
         self.outbox.put(summary)
         self.outbox.close()
@@ -434,6 +474,12 @@ class Runtime:
 def _child_main(conn: Connection, opts: RuntimeOptions) -> None:
     """Entry point of the runtime process."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when we stop
+    # A session of its own: with autogroup scheduling (Linux's default) a session is one
+    # scheduling group, so in the UI's session the loop would share the drawing UI's CPU
+    # share and wake up behind it. It needs nothing from the terminal (SIGINT is ignored, a
+    # hang-up reaches it as the pipe closing). No privileges needed; a no-op without autogroup.
+    with contextlib.suppress(OSError):
+        os.setsid()
     try:
         rt = Runtime(opts, conn)
     except Exception as e:
