@@ -202,7 +202,7 @@ async def case(rate: float, ui_mode: str, seconds: float, tmp: Path, sched: str)
         emu.close()
     if summary is None or summary.error:
         raise SystemExit(f"{tag}: the runtime failed: {summary and summary.error}")
-    trace = summary.trace or {}
+    trace = getattr(summary, "trace", None) or {}  # (older runtimes had none)
     return row | {
         "scheduling": summary.scheduling,
         "p50_ms": (summary.period_error_p50_s or 0.0) * 1e3,
