@@ -6,11 +6,13 @@ Model, in the order the world applies it (pure functions of the plants' states):
 * **Magnet approach.** While the two magnet faces are closer than the magnet's range, the pull
   ``F(|d|)`` of `CouplingAssembly.magnet_force` (inverse square in the face distance |d|) acts
   on both plants (``f_ext``), nearly along the upper's axis with a centring shear (see
-  `magnet_wrench`), and its moment about each CG (faces ``offset/2`` along each vehicle's z
-  axis) as ``m_ext``. The world integrates this at
-  the plant rate (1 kHz) so the steep near-contact pull is resolved. This replaces the thesis's
-  assumption that the upper holds station during pull-in: both vehicles and their controllers
-  feel the pull, and the impulse it gives is in the plants' velocities at contact.
+  `magnet_wrench`), and its moment about each CG as ``m_ext``, both forces applied at the
+  midpoint between the faces (faces ``offset/2`` along each vehicle's z axis) so that action
+  and reaction share a line and the pull keeps the pair's angular momentum. The world
+  integrates this at the plant rate (1 kHz) so the steep near-contact pull is resolved. This
+  replaces the thesis's assumption that the upper holds station during pull-in: both vehicles
+  and their controllers feel the pull, and the impulse it gives is in the plants' velocities at
+  contact.
 * **Contact.** When the lower face reaches the upper face plane (gap ≤ 0 along the upper's z_b)
   within ``contact_radius_m`` laterally, `capture.attempt_capture` judges the contact with the
   envelope (tilt, lateral miss, impact speed). At contact the secondary pull-in integration has
@@ -118,12 +120,17 @@ def magnet_wrench(cfg: CouplingConfig, yu: np.ndarray, yl: np.ndarray) -> Wrench
     # closes over a lateral miss (31 N of shear at contact for a 2 mm miss). Two discs face to
     # face pull mainly along their axes and centre with a shear ≈ F · miss / r_magnet, so the
     # direction used is (miss, gap + r_magnet), in the upper's frame.
+    # Both forces act at the midpoint between the faces: action and reaction on one line, so
+    # the pair's internal wrench has no net moment and keeps the angular momentum (applied at
+    # each face, f and −f form a couple −d × f, since f is not along d).
     r_m = 0.5 * cfg.assembly.magnet_diameter_m
     n_u = np.array([d_u[0], d_u[1], d_u[2] - r_m])
     f = cfg.assembly.magnet_force(dist) * (Ru @ (n_u / float(np.linalg.norm(n_u))))
     h = 0.5 * cfg.offset_m
-    m_u = np.cross([0.0, 0.0, -h], Ru.T @ f)
-    m_l = np.cross([0.0, 0.0, h], Rl.T @ -f)
+    arm_u = np.array([0.0, 0.0, -h]) + 0.5 * d_u  # midpoint from the upper's CG, upper frame
+    arm_l = Rl.T @ (Ru @ (np.array([0.0, 0.0, -h]) + 0.5 * d_u) + yu[0:3] - yl[0:3])
+    m_u = np.cross(arm_u, Ru.T @ f)
+    m_l = np.cross(arm_l, Rl.T @ -f)
     return Wrench(f, m_u, -f, m_l)
 
 

@@ -151,24 +151,46 @@ def test_world_capture_conserves_linear_and_angular_momentum(case: str) -> None:
 
 
 def test_magnet_shear_spin_is_cancelled_by_the_orbital_term() -> None:
-    """Both vehicles spin at ~0.9 rad/s (the magnets' centring shear, same sense), yet the stack
-    starts nearly still: about the CG the only lasting angular momentum is the initial
-    orbital one, μ r × v_rel of the 3.6 mm miss with the 0.3 m/s closing (the old rule, the
-    upper's rates, would have started it at the 0.9 rad/s)."""
+    """Both vehicles spin at ~0.8 rad/s (the magnets' centring shear, same sense) while their
+    CGs move apart sideways; about the pair's CG the angular momentum stays the initial orbital
+    one, μ r × v_rel of the 3.6 mm miss with the 0.3 m/s closing (the magnet pair acts on one
+    line), and the stack starts nearly still (the old rule, the upper's rates, started it at
+    0.8 rad/s)."""
     w = pair_world(**CASES["magnet-shear"])  # type: ignore[arg-type]
     c0 = np.mean([v.plant.state[0:3] for v in w.vehicles.values()], axis=0)
     _, L_start = plant_momenta(w, c0)
-    ev, pair = run_to_capture(w)
-    w_up = ev.upper_state.attitude @ ev.upper_state.rates_rad_s
-    assert np.linalg.norm(w_up) > 0.8
-    w_c = pair.state0[9:12]
-    assert np.linalg.norm(w_c) < 0.06
-    # initial orbital L: μ (r_l − r_u) × (v_l − v_u) with r = (0.003, −0.002, −0.17), v = 0.3 ẑ
     mu = FLY.mass_kg / 2
     assert L_start == pytest.approx(mu * np.cross([0.003, -0.002, -0.17], [0, 0, 0.3]), abs=1e-9)
-    i_c = pair.body.inertia_full_kg_m2[0][0]
-    assert w_c[0:2] == pytest.approx(L_start[0:2] / i_c, rel=0.15)  # ≈ (−0.020, −0.030)
+    ev, pair = run_to_capture(w)
+    # the approach: internal pull, uniform gravity: L about the CG is kept by the plants (to the
+    # 1 kHz ZOH of the steep pull; applied at each face the pull's couple changed it by 70 %)
+    P_end = (ev.upper_state, ev.lower_state)
+    c1 = 0.5 * (P_end[0].position_m + P_end[1].position_m)
+    L_contact = sum(
+        (
+            BodyMotion.of(
+                FLY.mass_kg,
+                FLY.inertia_kg_m2,
+                s.position_m,
+                s.velocity_m_s,
+                s.attitude,
+                s.rates_rad_s,
+            ).angular_momentum(c1)
+            for s in P_end
+        ),
+        np.zeros(3),
+    )
+    assert np.linalg.norm(L_contact - L_start) < 0.03 * np.linalg.norm(L_start)
+    w_up = ev.upper_state.attitude @ ev.upper_state.rates_rad_s
+    assert np.linalg.norm(w_up) > 0.7
+    w_c = pair.state0[9:12]
+    assert np.linalg.norm(w_c) < 0.04
     assert abs(w_c[2]) < 1e-9
+    # the capture keeps the groups' L (CG 5.7 mm off the vehicle CG the free plants track); it
+    # differs from the plants' by O(m_a a ω) (here 1.9e-4 of 3.1e-4 kg·m²/s, 2.7 % of the
+    # spin I ω): the free-flight model does not place the group CG (coupling.with_assembly)
+    L_c = coupled_motion(pair).angular_momentum(coupled_motion(pair).position_m)
+    assert 1e-4 < np.linalg.norm(L_c - L_contact) < 2.5e-4
 
 
 def test_coupling_refuses_a_tensor_the_plant_would_truncate() -> None:
