@@ -8,7 +8,9 @@ Forces and moments, for each rotor i at body position (x_i, y_i) with spin s_i a
 factor η_i (1 unless a wake model says otherwise):
 ``T_i = η_i k_T ω_i²``, ``M = [Σ y_i T_i, −Σ x_i T_i, Σ s_i k_τ ω_i²]`` (plus layout → eq. 2.3),
 ``m a = [0, 0, −m g] + R [0, 0, ΣT_i] − D v + F_ext`` (eq. 2.2 plus Luukkonen's linear drag),
-``I ω̇ + ω × (I ω) = M + M_ext`` (eq. 2.5, with the corrected 3.22–3.24),
+``I ω̇ + ω × (I ω) = M + M_ext`` (eq. 2.5, with the corrected 3.22–3.24), ``I`` diagonal
+(principal body axes, `VehicleParams.inertia_kg_m2`; a coupled stack reaches the plant through
+`coupling.CoupledBody.integrator_params`, which refuses a tensor with products of inertia),
 Euler rates from (3.19–3.21), motor lag ``ω̇_i = (ω_cmd,i − ω_i)/τ_m``.
 
 The integrator is fixed-step classical RK4 with zero-order hold on the commands, compiled
