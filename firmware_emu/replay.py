@@ -1,6 +1,7 @@
 """`firmware-emu replay LOG.mcap`: a recorded run as a bit-exact regression test of the firmware.
 
-The emulator records the firmware boundary of every 200 Hz tick (`/<vehicle>/fw/trace`): the
+The emulator (`firmware-emu serve`) and the lockstep runner (`firmware-emu sim --out`, via
+`SimLog`) record the firmware boundary of every 200 Hz tick (`/<vehicle>/fw/trace`): the
 bytes `Firmware.receive` got after the link model, the `ImuSample` `Autopilot.step` got, and
 what they produced (reply bytes, ESC pulses); `/<vehicle>/fw/config` says how the twin was
 built. Replay rebuilds the twin from that config (optionally with `--override field=value`,
@@ -160,8 +161,8 @@ def replay_log(
             setups[m.data["vehicle"]] = m.data
     if not setups:
         raise ReplayError(
-            f"{path} has no /<vehicle>/fw/config: record it with `firmware-emu serve` "
-            "(which writes the firmware trace) or record_lockstep"
+            f"{path} has no /<vehicle>/fw/config: record it with `firmware-emu serve` or "
+            "`firmware-emu sim --out` (both write the firmware trace) or record_lockstep"
         )
     names = list(vehicles) if vehicles else sorted(setups)
     missing = set(names) - set(setups)
@@ -269,7 +270,9 @@ def add_command(sub: Any) -> None:
         "replay",
         help="re-inject a recorded run into the firmware twin; report the first divergence",
     )
-    r.add_argument("log", help="an MCAP log of `firmware-emu serve` (with /<vehicle>/fw/trace)")
+    r.add_argument(
+        "log", help="an MCAP log of `firmware-emu serve` or `sim` (with /<vehicle>/fw/trace)"
+    )
     r.add_argument("--vehicle", action="append", default=[], help="only this vehicle")
     r.add_argument(
         "--override",

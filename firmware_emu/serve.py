@@ -62,6 +62,10 @@ class ServeOptions:
     seed: int = 0
     duration_s: float | None = None  # stop by itself after this long (tests, benchmarks)
     couple: str | None = None  # "UPPER:LOWER": these two carry the coupling assembly
+    # "normal" | "nice" | "fifo": on a loaded machine the loop's late ticks are late wake-ups
+    # from sleep (the scheduler runs something else); SCHED_FIFO, where privileges allow,
+    # takes the p99 period error from ~3-6 ms to well under 1 ms (benchmarks/serve_loop.py)
+    scheduling: str = "normal"
 
 
 def coupling_for(opts: ServeOptions, names: list[str]) -> tuple[CouplingConfig | None, bool]:
@@ -148,8 +152,36 @@ class _Stop:
         self.flag = True
 
 
+RT_PRIORITY = 10  # SCHED_FIFO priority of the loop (and of the log's writer thread)
+
+
+def apply_scheduling(policy: str, priority: int = RT_PRIORITY) -> str:
+    """Raise this thread's scheduling class as far as ``policy`` and privileges allow (threads
+    started afterwards inherit it); returns what was obtained: "fifo N", "nice N" or "normal"."""
+    if policy not in ("normal", "nice", "fifo"):
+        raise ValueError(f"scheduling must be normal, nice or fifo; got {policy!r}")
+    if policy == "fifo" and hasattr(os, "sched_setscheduler"):
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            return f"fifo {priority}"
+        except OSError:
+            pass
+    if policy in ("fifo", "nice"):
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, -10)
+            return "nice -10"
+        except OSError:
+            pass
+    return "normal"
+
+
 def serve(opts: ServeOptions) -> int:
     """Run until a signal (or ``duration_s``); returns the exit status."""
+    try:  # first: the log's writer thread, started below, inherits it
+        scheduling = apply_scheduling(opts.scheduling)
+    except ValueError as e:
+        print(f"firmware-emu: {e}", file=sys.stderr)
+        return 2
     rng = np.random.default_rng(opts.seed)
     spec = get_scenario(opts.scenario) if opts.scenario else None
     setups = (
@@ -188,7 +220,8 @@ def serve(opts: ServeOptions) -> int:
         mocap[name] = MocapEncoder(i + 1)
     log_path = opts.log or Path("logs") / time.strftime("emu-%Y%m%d-%H%M%S.mcap")
     log = ServeLog(log_path, metadata={"source": "firmware-emu serve", "protocol": opts.protocol,
-                                     "link": opts.link, "seed": str(opts.seed)})  # fmt: skip
+                                     "link": opts.link, "seed": str(opts.seed),
+                                     "scheduling": scheduling})  # fmt: skip
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     mocap_addr = (opts.mocap_host, opts.mocap_port)
     for name, p in ports.items():
@@ -196,6 +229,8 @@ def serve(opts: ServeOptions) -> int:
         print(f"{name} {p.path}{link}")
     print(f"mocap udp://{opts.mocap_host}:{opts.mocap_port} (MAVLink ATT_POS_MOCAP)")
     print(f"log {log_path}")
+    if scheduling != "normal":
+        print(f"scheduling {scheduling}")
     if coupling is not None:
         wake_on = "on" if wake else "off"
         print(f"coupling {coupling.upper} above {coupling.lower} (magnets, wake {wake_on})")
@@ -340,4 +375,13 @@ def period_stats(ticks: list[float], dt: float) -> tuple[float, float]:
     return float(np.percentile(err, 50)), float(np.percentile(err, 99))
 
 
-__all__ = ["DEFAULT_LINK_DIR", "DEFAULT_MOCAP_PORT", "ServeOptions", "ns", "period_stats", "serve"]
+__all__ = [
+    "DEFAULT_LINK_DIR",
+    "DEFAULT_MOCAP_PORT",
+    "ServeOptions",
+    "apply_scheduling",
+    "loop_report",
+    "ns",
+    "period_stats",
+    "serve",
+]

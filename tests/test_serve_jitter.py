@@ -6,9 +6,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from mcap.reader import make_reader
 
-from firmware_emu.serve import loop_report
+import firmware_emu.serve as serve_mod
+from firmware_emu.serve import apply_scheduling, loop_report
 from firmware_emu.servelog import FLUSH_DEFER_MAX_S, FLUSH_SLACK_S, ServeLog
 from groundstation.bgfile import BackgroundFile
 from groundstation.mcaplog import read_messages
@@ -96,3 +98,23 @@ def test_loop_report_tells_work_overruns_from_late_wakeups() -> None:
     msg = loop_report(starts, busy, DT, 0)
     assert "2 late > 1 ms (1 work over budget, 1 woke late)" in msg
     assert "max 3.000 ms" in msg and "0 resyncs" in msg
+
+
+def test_scheduling_falls_back_where_privileges_do_not_allow(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    calls: list[str] = []
+
+    def refuse(*_a: object) -> None:
+        calls.append("refused")
+        raise PermissionError("not permitted")
+
+    monkeypatch.setattr(serve_mod.os, "sched_setscheduler", refuse)
+    monkeypatch.setattr(serve_mod.os, "setpriority", refuse)
+    assert apply_scheduling("normal") == "normal" and calls == []  # normal touches nothing
+    assert apply_scheduling("fifo") == "normal" and calls == ["refused", "refused"]
+    assert apply_scheduling("nice") == "normal"
+    monkeypatch.setattr(serve_mod.os, "setpriority", lambda *_a: None)
+    assert apply_scheduling("fifo") == "nice -10"
+    with pytest.raises(ValueError):
+        apply_scheduling("realtime")
