@@ -1,16 +1,25 @@
-"""MCAP log writer: a thin shell around `mcap.writer.Writer` (zstd chunks, JSON messages).
+"""MCAP log writer (zstd chunks, JSON messages with JSON Schemas, as Foxglove opens them).
 
-Crash safety: the mcap writer buffers messages in an in-memory chunk and only writes a chunk
+Speed: payloads are encoded by `fastjson` (orjson; the stdlib json decides whatever orjson
+refuses) and records written by `McapRecordWriter`, which writes the same bytes as
+`mcap.writer.Writer` but does the per-message work in ~1 us instead of ~4-5 us; encoding went
+from ~7-11 us to <1 us a message. `LogWriter(backend="mcap")` keeps the previous path (stdlib
+json and the library's writer) for benchmarks and cross-checks; both give the same records
+and values (tests/test_mcaplog_speed.py). The options weighed (benchmarks/log_io.py): lz4 is
+~10 % faster to write than zstd but makes ~30 % bigger files, no compression ~7x bigger ones;
+chunk CRCs cost ~0.3 us a message and are kept (skipping them would change the file).
+
+Crash safety: the writer buffers messages in an in-memory chunk and only writes a chunk
 when it exceeds `chunk_size` or on `finish()`, so a crash could lose the whole chunk. This
 writer ends the current chunk about once per `flush_interval_s` of wall clock: on every
 `write` (and on `maybe_flush()`, for shells that may go quiet) it reads the injected clock and,
-when the interval has elapsed, calls `mcap.writer.Writer.flush()` (mcap >= 1.6: "finishes the
-chunk in progress, writes everything buffered so far to the output stream and flushes the
-stream"; for older mcap the private `_Writer__finalize_chunk` is used instead) and optionally
-`os.fsync`. The file then ends on a record boundary and everything before it is readable with
-a streaming reader even though the summary and footer are missing (reader.py tolerates that).
-Cost: one chunk per second (plus its message index) instead of one per `chunk_size` bytes,
-which slightly lowers the compression ratio.
+when the interval has elapsed, calls the record writer's `flush()` (as `mcap.writer.Writer.flush`
+of mcap >= 1.6: "finishes the chunk in progress, writes everything buffered so far to the
+output stream and flushes the stream"; for older mcap the private `_Writer__finalize_chunk` is
+used instead) and optionally `os.fsync`. The file then ends on a record boundary and
+everything before it is readable with a streaming reader even though the summary and footer
+are missing (reader.py tolerates that). Cost: one chunk per second (plus its message index)
+instead of one per `chunk_size` bytes, which slightly lowers the compression ratio.
 """
 
 from __future__ import annotations
@@ -90,8 +99,8 @@ class McapRecordWriter:
     (header, schemas, channels, metadata, summary) go through the library's own record classes,
     and only the per-message work is done here: one `struct.pack` of the message header into
     the chunk's `bytearray`, the message index kept as an `array('Q')` per channel and packed
-    once per chunk. (mcap 1.6's writer builds a `Message` dataclass and makes ~10 calls per
-    message, ~10 us of the ~25 us a logged message cost; this does it in ~1 us.)
+    once per chunk, the file statistics folded in per chunk. (mcap 1.6's writer builds a
+    `Message` dataclass and makes ~15 Python calls per message: ~4-5 us; this ~0.6-1 us.)
     tests/test_mcaplog_speed.py checks the byte identity against the library.
     """
 
