@@ -47,6 +47,7 @@ from firmware_emu.coupling import (
     HORC_HEIGHT_M,
     CoupledBody,
     CouplingAssembly,
+    couple_bodies,
 )
 from firmware_emu.dynamics import N_RIGID, Plant
 from firmware_emu.rotations import euler_zyx, rot_z, rotation_zyx
@@ -184,6 +185,27 @@ class CoupledPair:
         """The coupled plant's inputs, in `CoupledBody.rotor_owner` order."""
         by = {"upper": list(upper), "lower": list(lower)}
         return [by[o].pop(0) for o in self.body.rotor_owner]
+
+
+def check_coupling_inertia(cfg: CouplingConfig, upper: VehicleParams, lower: VehicleParams) -> None:
+    """Fail fast, before flight, if some capture of this pair would build a coupled inertia
+    the diagonal-only plant cannot take (`CoupledBody.integrator_params` raises at capture).
+
+    Captures seat the lower on the upper's axis at whatever relative yaw they meet; the product
+    of inertia ``(Ixx − Iyy) sin ψ cos ψ`` of the lower's rotated tensor is largest at 45°, the
+    other terms do not depend on ψ, so checking 0° and 45° covers every yaw. Raises
+    `CouplingError`.
+    """
+    for psi in (0.0, math.pi / 4):
+        couple_bodies(
+            upper,
+            lower,
+            cfg.offset_m,
+            psi,
+            cfg.lower_active,
+            cfg.assembly,
+            vehicle_height_m=cfg.vehicle_height_m,
+        ).integrator_params()
 
 
 def couple(

@@ -17,7 +17,13 @@ from firmware_emu.imu import ImuParams
 from firmware_emu.rotations import rotation_zyx
 from firmware_emu.vehicles import HORC250
 from firmware_emu.world import World, WorldConfig
-from firmware_emu.world_coupling import CaptureEvent, CoupledPair, CouplingConfig, couple
+from firmware_emu.world_coupling import (
+    CaptureEvent,
+    CoupledPair,
+    CouplingConfig,
+    check_coupling_inertia,
+    couple,
+)
 
 BARE = HORC250.with_drag((0.0, 0.0, 0.0))  # no drag: only gravity acts from outside
 FLY = with_assembly(BARE)
@@ -208,3 +214,12 @@ def test_coupling_refuses_a_tensor_the_plant_would_truncate() -> None:
     y = np.zeros(16)
     with pytest.raises(CouplingError, match="products of inertia"):
         couple(cfg, res, y, y, 0.0, 1e-3, None)
+
+
+def test_check_coupling_inertia_fails_fast_for_an_asymmetric_lower_only() -> None:
+    cfg = CouplingConfig("upper", "lower")
+    check_coupling_inertia(cfg, HORC250, HORC250)  # Ixx = Iyy: diagonal at every yaw
+    check_coupling_inertia(replace(cfg, lower_active=False), HORC250, HORC250)
+    asym = replace(HORC250, inertia_kg_m2=(2e-3, 1e-3, 3e-3))
+    with pytest.raises(CouplingError, match="products of inertia"):
+        check_coupling_inertia(cfg, HORC250, asym)
