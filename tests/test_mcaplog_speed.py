@@ -338,3 +338,16 @@ def test_payload_builders_give_the_values_they_gave_before(v: Any) -> None:
     assert json.dumps(list(pose["pose"]["orientation"].values())) == json.dumps(list(q))
     with pytest.raises(ValueError, match="3 components"):
         pose_in_frame(7, np.zeros(4), 0.0, 0.0, 0.0)
+
+
+def test_fast_logged_message_is_an_ordinary_logged_message() -> None:
+    from groundstation.mcaplog.reader import LoggedMessage, _logged_message
+
+    fields = [f.name for f in dataclasses.fields(LoggedMessage)]
+    assert fields == ["topic", "log_time_ns", "data", "schema_name", "publish_time_ns", "sequence"]
+    assert not hasattr(LoggedMessage, "__post_init__") and not hasattr(LoggedMessage, "__slots__")
+    args = ("/quad1/imu", 5, {"t": 0.5}, "quadlink.ImuSample", 6, 7)
+    fast, ref = _logged_message(*args), LoggedMessage(*args)
+    assert fast == ref and repr(fast) == repr(ref) and vars(fast) == vars(ref)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.topic = "/other"  # type: ignore[misc]

@@ -65,6 +65,28 @@ class LoggedMessage:
     sequence: int = 0
 
 
+_new_object = object.__new__
+
+
+def _logged_message(
+    topic: str, log_time_ns: int, data: Any, schema_name: str, publish_time_ns: int, sequence: int
+) -> LoggedMessage:
+    """`LoggedMessage(...)` in a third of the time: a frozen dataclass's generated `__init__`
+    sets each field through `object.__setattr__` (~2 us for six); this fills the instance's
+    `__dict__` at once, giving an equal object (it has no `__post_init__` and no slots:
+    tests/test_mcaplog_speed.py checks)."""
+    m = _new_object(LoggedMessage)
+    m.__dict__.update(
+        topic=topic,
+        log_time_ns=log_time_ns,
+        data=data,
+        schema_name=schema_name,
+        publish_time_ns=publish_time_ns,
+        sequence=sequence,
+    )
+    return m
+
+
 @dataclass
 class ChannelSummary:
     topic: str
@@ -294,14 +316,17 @@ def read_messages(
     ):
         if ch.message_encoding != "json":
             raise McapLogError(f"{ch.topic}: cannot decode message encoding {ch.message_encoding}")
-        yield LoggedMessage(
-            topic=ch.topic,
-            log_time_ns=log_time,
-            data=loads(data),
-            schema_name=schema_name,
-            publish_time_ns=pub_time,
-            sequence=seq,
-        )
+        if backend == "fast":
+            yield _logged_message(ch.topic, log_time, loads(data), schema_name, pub_time, seq)
+        else:
+            yield LoggedMessage(
+                topic=ch.topic,
+                log_time_ns=log_time,
+                data=loads(data),
+                schema_name=schema_name,
+                publish_time_ns=pub_time,
+                sequence=seq,
+            )
 
 
 def summary(
