@@ -214,6 +214,7 @@ async def case(rate: float, ui_mode: str, seconds: float, tmp: Path, sched: str)
         "wake99_ms": 1e3 * (trace.get("wake_late_p99_s") or 0.0),
         "work99_ms": 1e3 * (trace.get("work_p99_s") or 0.0),
         "gc_max_ms": 1e3 * (trace.get("gc_max_s") or 0.0),
+        "input_max_ms": 1e3 * (trace.get("input_max_s") or 0.0),
     }
 
 
@@ -221,7 +222,7 @@ COLS = (("p50 ms", "p50_ms"), ("p99 ms", "p99_ms"), ("max ms", "max_ms"),
         ("overrun", "overruns"), ("rt cpu%", "cpu_runtime_pct"),
         ("emu cpu%", "cpu_emulator_pct"), ("ui cpu%", "cpu_ui_pct"),
         ("redraw/s", "redraws_per_s"), ("late %", "late_pct"), ("wake99", "wake99_ms"),
-        ("work99", "work99_ms"), ("gc max", "gc_max_ms"),
+        ("work99", "work99_ms"), ("gc max", "gc_max_ms"), ("in max", "input_max_ms"),
         ("lat99 ms", "latency_p99_ms"))  # fmt: skip
 
 

@@ -1,5 +1,9 @@
 """The real-time shell around `StationCore`: clock, ports, motion capture, log file, UI pipe.
 
+Split by concept: this file is the loop (`Runtime`) and its options; the process boundary
+(`RuntimeProcess`, the UI outbox, `RunSummary`) is `runtime_proc`, the thread's scheduling
+class and the late-tick trace are `runtime_loop`. All are importable from here.
+
 It decides nothing. One loop, in its own process (`RuntimeProcess`) so that drawing the UI
 never disturbs it:
 
@@ -11,10 +15,11 @@ never disturbs it:
     every 1/snapshot_hz: Snapshot → UI;  always: events and answers → UI, records → MCAP
 
 Timing: `select.select` has microsecond timeouts (epoll's are milliseconds). Input is handled
-until `INPUT_GUARD_S` before a tick; then the loop only sleeps (and spins the last `SPIN_S`),
-and the tick takes what arrived meanwhile first, so handling input never delays a tick. The
-process runs in a session of its own (its own autogroup: the UI's drawing does not share its
-CPU share). `LoopTrace` blames each late tick on a cause (`RunSummary.trace`). The log file's
+until a guard before a tick (`INPUT_GUARD_S`, or 1.5 × the longest recent handling); then
+the loop only sleeps (and spins the last `SPIN_S`), and the tick takes what arrived meanwhile
+first, so handling input does not delay the tick. The process runs in a session of its own
+(its own autogroup: the drawing UI does not share its CPU share). `LoopTrace` blames each
+late tick on a cause (`RunSummary.trace`). The log file's
 chunk flush (zstd, ~1 s of data) is triggered only right after a tick, never just before
 one, and the file itself is written by a background thread (`bgfile`), so a disk that stalls
 never stalls the loop. The pipe to the UI is written by a sender thread from a bounded
@@ -26,41 +31,31 @@ from __future__ import annotations
 
 import contextlib
 import gc
-import multiprocessing as mp
 import os
 import resource
 import select
-import signal
-import threading
 import time
 import traceback
-from collections import deque
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import IO, Any, cast
 
 from groundstation.bgfile import BackgroundFile
-from groundstation.bus import (
-    EventRecord,
-    RequestResult,
-    RuntimeClient,
-    Shutdown,
-    Snapshot,
-    UiRequest,
-)
+from groundstation.bus import EventRecord, Shutdown, Snapshot, UiRequest
 from groundstation.config import StationSettings, VehicleConfig
 from groundstation.links import Link
 from groundstation.mcaplog import LogWriter
 from groundstation.mocap.udp import UdpMocapSource, open_mocap
 from groundstation.runtime_core import StationCore, VehicleLink, ns
-from groundstation.runtime_loop import LoopTrace
+from groundstation.runtime_loop import RT_PRIORITY, LoopTrace, apply_scheduling
+from groundstation.runtime_proc import Outbox, RunSummary, RuntimeProcess
 from groundstation.runtime_stats import PeriodStats
 from groundstation.scenarios.pair import PairConfig
 
 SPIN_S = 0.0005  # busy-wait this close to a tick instead of sleeping
-INPUT_GUARD_S = 0.002  # input arriving this close to a tick is handled by the tick, first
+INPUT_GUARD_S = 0.002  # input arriving this close to a tick is handled by the tick, first;
+INPUT_GUARD_MAX = 0.3  # more if handling input took longer lately (at most this many periods)
 SHUTDOWN_GRACE_S = 0.6  # after Shutdown, wait this long at most for disarm acks
 WARMUP_S = 1.0  # period statistics start after this long
 LATE_WARN_S = 0.005  # a period error above this (or a quarter period) is an event
@@ -88,103 +83,6 @@ class RuntimeOptions:
         if self.log_path is not None:
             return Path(self.log_path)
         return Path("logs") / time.strftime("gs-%Y%m%d-%H%M%S.mcap")
-
-
-@dataclass(frozen=True)
-class RunSummary:
-    """What a finished run measured (sent up the pipe last)."""
-
-    duration_s: float
-    ticks: int
-    rate_hz: float
-    period_error_p50_s: float | None
-    period_error_p99_s: float | None
-    period_error_max_s: float
-    overruns: int
-    cpu_user_s: float
-    cpu_system_s: float
-    log_path: str
-    latency: dict[str, tuple[float | None, float | None]]  # vehicle → (p50, p99) [s]
-    reconnects: dict[str, int]
-    error: str | None = None
-    scheduling: str = "normal"
-    trace: dict[str, Any] = field(default_factory=dict)  # LoopTrace.summary(): late ticks, why
-
-
-RT_PRIORITY = 20  # SCHED_FIFO priority of the runtime's loop thread (1…99)
-
-
-def apply_scheduling(policy: str, priority: int = RT_PRIORITY) -> str:
-    """Raise the calling thread's scheduling class as far as `policy` and privileges allow;
-    returns what was obtained ("fifo N", "nice N" or "normal")."""
-    if policy == "fifo" and hasattr(os, "sched_setscheduler"):
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-            return f"fifo {priority}"
-        except (PermissionError, OSError):
-            pass
-    if policy in ("fifo", "nice"):
-        try:
-            os.setpriority(os.PRIO_PROCESS, 0, -10)
-            return "nice -10"
-        except (PermissionError, OSError):
-            pass
-    return "normal"
-
-
-class _Outbox:
-    """Bounded queue to the UI pipe, written by a thread: the loop never blocks on the UI."""
-
-    def __init__(self, conn: Connection | None, max_items: int = 2000) -> None:
-        self.conn = conn
-        self._q: deque[object] = deque(maxlen=max_items)
-        self._snapshot: Snapshot | None = None
-        self._cv = threading.Condition()
-        self._closed = False
-        self.dropped = 0
-        self._thread = threading.Thread(target=self._run, name="ui-outbox", daemon=True)
-        if conn is not None:
-            self._thread.start()
-
-    def put(self, item: object) -> None:
-        if self.conn is None:
-            return
-        with self._cv:
-            if isinstance(item, Snapshot):
-                if self._snapshot is not None:
-                    self.dropped += 1
-                self._snapshot = item  # only the newest matters
-            else:
-                if len(self._q) == self._q.maxlen:
-                    self.dropped += 1
-                self._q.append(item)
-            self._cv.notify()
-
-    def _run(self) -> None:
-        assert self.conn is not None
-        while True:
-            with self._cv:
-                while not self._q and self._snapshot is None and not self._closed:
-                    self._cv.wait()
-                if not self._q and self._snapshot is None and self._closed:
-                    return
-                items = list(self._q)
-                self._q.clear()
-                if self._snapshot is not None:
-                    items.append(self._snapshot)
-                    self._snapshot = None
-            try:
-                for it in items:
-                    self.conn.send(it)
-            except (BrokenPipeError, EOFError, OSError):
-                return
-
-    def close(self, timeout: float = 2.0) -> None:
-        with self._cv:
-            self._closed = True
-            self._cv.notify()
-        if self._thread.is_alive():
-            self._thread.join(timeout)
 
 
 class Runtime:
@@ -215,7 +113,7 @@ class Runtime:
                 "mocap": opts.mocap_url or "",
             },
         )
-        self.outbox = _Outbox(conn)
+        self.outbox = Outbox(conn)
         self.period = PeriodStats(opts.settings.dt)
         self._stop = False
         self._stop_reason = ""
@@ -326,7 +224,7 @@ class Runtime:
         return bool(ready)
 
     def _wait_until(self, due: float) -> None:
-        """Handle input until `INPUT_GUARD_S` before monotonic time `due`, then only sleep
+        """Handle input until the guard (`LoopTrace.input_guard`) before monotonic `due`, then sleep
         and, for the last `SPIN_S`, spin: input arriving in the guard waits for the tick
         (which takes it first), so that handling it cannot delay the tick."""
         trace = self.trace
@@ -339,7 +237,8 @@ class Runtime:
                 while time.monotonic() < due:
                     pass
                 return
-            until_guard = due - INPUT_GUARD_S - now
+            guard = trace.input_guard(INPUT_GUARD_S, INPUT_GUARD_MAX * self.settings.dt)
+            until_guard = due - guard - now
             if until_guard > 0.0:
                 self._handle_input(until_guard)
                 continue
@@ -471,120 +370,12 @@ class Runtime:
         return summary
 
 
-def _child_main(conn: Connection, opts: RuntimeOptions) -> None:
-    """Entry point of the runtime process."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when we stop
-    # A session of its own: with autogroup scheduling (Linux's default) a session is one
-    # scheduling group, so in the UI's session the loop would share the drawing UI's CPU
-    # share and wake up behind it. It needs nothing from the terminal (SIGINT is ignored, a
-    # hang-up reaches it as the pipe closing). No privileges needed; a no-op without autogroup.
-    with contextlib.suppress(OSError):
-        os.setsid()
-    try:
-        rt = Runtime(opts, conn)
-    except Exception as e:
-        with contextlib.suppress(Exception):
-            conn.send(EventRecord(0.0, "error", f"runtime failed to start: {e}"))
-            conn.send(_failed_summary(opts, f"{type(e).__name__}: {e}"))
-        return
-    signal.signal(signal.SIGTERM, lambda *_: rt.stop("SIGTERM"))
-    rt.run()
-    with contextlib.suppress(Exception):
-        conn.close()
-
-
-def _failed_summary(opts: RuntimeOptions, error: str) -> RunSummary:
-    return RunSummary(0.0, 0, opts.settings.rate_hz, None, None, 0.0, 0, 0.0, 0.0,
-                      str(opts.log_path or ""), {}, {}, error)  # fmt: skip
-
-
-class RuntimeProcess(RuntimeClient):
-    """The runtime in a child process (spawned), joined by a pipe: what the UI holds."""
-
-    def __init__(self, opts: RuntimeOptions) -> None:
-        ctx = mp.get_context("spawn")
-        self._conn, child = ctx.Pipe(duplex=True)
-        self.proc = ctx.Process(
-            target=_child_main, args=(child, opts), name="quadlink-runtime", daemon=True
-        )
-        self.proc.start()
-        child.close()
-        self.opts = opts
-        self.summary: RunSummary | None = None
-        self._backlog: list[Snapshot | EventRecord | RequestResult] = []
-        self._ended = False
-        self._last_t = 0.0  # runtime clock of the newest snapshot
-
-    @property
-    def pid(self) -> int | None:
-        return self.proc.pid
-
-    def send(self, request: UiRequest) -> None:
-        try:
-            self._conn.send(request)
-        except (BrokenPipeError, EOFError, OSError):
-            self._note_end()
-
-    def _note_end(self) -> None:
-        if not self._ended:
-            self._ended = True
-            code = self.proc.exitcode
-            why = (
-                "" if self.summary is None or not self.summary.error else f": {self.summary.error}"
-            )
-            self._backlog.append(
-                EventRecord(self._last_t, "error", f"runtime process ended (exit {code}){why}")
-            )
-
-    def _drain(self) -> None:
-        try:
-            while self._conn.poll():
-                m = self._conn.recv()
-                if isinstance(m, RunSummary):
-                    self.summary = m
-                else:
-                    if isinstance(m, Snapshot):
-                        self._last_t = m.t
-                    self._backlog.append(m)
-        except (EOFError, OSError):
-            if self.summary is None:
-                self._note_end()
-
-    def poll(self) -> list[Snapshot | EventRecord | RequestResult]:
-        if not self._conn.closed:
-            self._drain()
-        out, self._backlog = self._backlog, []
-        return out
-
-    def wait(self, predicate: Callable[[], bool], timeout: float, every: float = 0.02) -> bool:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if predicate():
-                return True
-            time.sleep(every)
-        return predicate()
-
-    def close(self) -> None:
-        """Stop the runtime (see `stop`)."""
-        self.stop()
-
-    def stop(self, timeout: float = 10.0) -> RunSummary | None:
-        """Ask the runtime to stop (disarming armed vehicles), wait for its summary."""
-        if self.proc.is_alive():
-            self.send(Shutdown())
-            end = time.monotonic() + timeout
-            while time.monotonic() < end and self.summary is None and self.proc.is_alive():
-                if not self._conn.closed:
-                    self._drain()
-                time.sleep(0.01)
-            self.proc.join(max(0.1, end - time.monotonic()))
-            if self.proc.is_alive():
-                self.proc.terminate()
-                self.proc.join(2.0)
-        if not self._conn.closed:
-            self._drain()
-            self._conn.close()
-        return self.summary
-
-
-__all__ = ["RunSummary", "Runtime", "RuntimeOptions", "RuntimeProcess", "VehicleLink"]
+__all__ = [
+    "RT_PRIORITY",
+    "RunSummary",
+    "Runtime",
+    "RuntimeOptions",
+    "RuntimeProcess",
+    "VehicleLink",
+    "apply_scheduling",
+]

@@ -1,5 +1,6 @@
-"""Where a real-time loop's late ticks come from, measured by the loop itself (pure: every time
-is an argument; the shell passes `time.monotonic()` readings).
+"""The loop's pacing aids: its thread's scheduling class (`apply_scheduling`), and where its
+late ticks come from (`LoopTrace`), measured by the loop itself (every time is an argument; the
+shell passes `time.monotonic()` readings; the garbage collector hook reads the clock itself).
 
 A tick is *late* when it starts more than `late_s` after it was due. Each late tick is blamed
 on one cause, the first that fits:
@@ -21,6 +22,7 @@ time are kept as samples, as are the garbage collections' durations (`gc.callbac
 from __future__ import annotations
 
 import gc
+import os
 import time
 from collections import Counter, deque
 from typing import Any
@@ -28,6 +30,27 @@ from typing import Any
 import numpy as np
 
 CAUSES = ("work", "gc", "wakeup", "input", "spin")
+
+
+RT_PRIORITY = 20  # SCHED_FIFO priority of the runtime's loop thread (1…99)
+
+
+def apply_scheduling(policy: str, priority: int = RT_PRIORITY) -> str:
+    """Raise the calling thread's scheduling class as far as `policy` and privileges allow;
+    returns what was obtained ("fifo N", "nice N" or "normal")."""
+    if policy == "fifo" and hasattr(os, "sched_setscheduler"):
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            return f"fifo {priority}"
+        except (PermissionError, OSError):
+            pass
+    if policy in ("fifo", "nice"):
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, -10)
+            return "nice -10"
+        except (PermissionError, OSError):
+            pass
+    return "normal"
 
 
 def _pct(samples: deque[float], q: float) -> float | None:
@@ -47,6 +70,8 @@ class LoopTrace:
         self.causes: Counter[str] = Counter()
         self.wake_late: deque[float] = deque(maxlen=window)  # timed-out waits: returned − asked
         self.work: deque[float] = deque(maxlen=window)  # tick start → tick done
+        self.input_s: deque[float] = deque(maxlen=window)  # wait returned → its input handled
+        self.recent_input: deque[float] = deque(maxlen=64)
         self.gc_s: deque[float] = deque(maxlen=window)  # each collection's duration
         self.gc_by_gen: Counter[int] = Counter()
         self._gc_t0: float | None = None
@@ -100,6 +125,16 @@ class LoopTrace:
 
     def handled_input(self, now: float) -> None:
         self._input_end = now
+        if self._last_return is not None:
+            d = now - self._last_return
+            self.input_s.append(d)
+            self.recent_input.append(d)
+
+    def input_guard(self, floor_s: float, cap_s: float) -> float:
+        """How long before a tick to stop handling input: 1.5 × the longest of the recent
+        handlings, within [floor_s, cap_s]."""
+        longest = max(self.recent_input, default=0.0)
+        return min(max(floor_s, 1.5 * longest), cap_s)
 
     def spinning(self, now: float) -> None:
         """The final busy-wait begins."""
@@ -157,6 +192,8 @@ class LoopTrace:
             "work_p50_s": _pct(self.work, 50),
             "work_p99_s": _pct(self.work, 99),
             "work_max_s": max(self.work, default=None),
+            "input_p99_s": _pct(self.input_s, 99),
+            "input_max_s": max(self.input_s, default=None),
             "gc_collections": dict(self.gc_by_gen),
             "gc_max_s": max(self.gc_s, default=None),
         }

@@ -77,3 +77,13 @@ def test_gc_hook_installs_and_removes() -> None:
     finally:
         tr.remove_gc_hook()
     assert tr.gc_by_gen[2] >= 1 and tr._on_gc not in gc.callbacks
+
+
+def test_the_input_guard_follows_the_longest_recent_handling() -> None:
+    tr = LoopTrace()
+    assert tr.input_guard(0.002, 0.015) == 0.002  # nothing handled yet: the floor
+    tr.waited(0.0, 0.01, 0.005, True)
+    tr.handled_input(0.009)  # took 4 ms
+    assert abs(tr.input_guard(0.002, 0.015) - 0.006) < 1e-12
+    assert tr.input_guard(0.002, 0.004) == 0.004  # capped
+    assert tr.summary()["input_max_s"] is not None
