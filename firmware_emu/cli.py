@@ -139,6 +139,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         seed=args.seed,
         duration_s=args.duration,
         couple=args.couple,
+        scheduling=args.scheduling,
     )
     return serve(opts)
 
@@ -226,6 +227,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="UPPER:LOWER",
         help="these two vehicles carry the magnetic coupling assembly and can couple in flight "
         "(magnets, capture, wake), e.g. quad1:quad2",
+    )
+    v.add_argument(
+        "--scheduling",
+        default="normal",
+        choices=["normal", "nice", "fifo"],
+        help="the 200 Hz loop's scheduling class (fifo needs root or CAP_SYS_NICE; "
+        "p99 period error ~5 ms normal vs ~0.1 ms fifo on a loaded 2-core box)",
     )
     v.set_defaults(func=_cmd_serve)
     d = sub.add_parser(
