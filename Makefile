@@ -8,7 +8,7 @@ CORES  := groundstation/control groundstation/protocol groundstation/station.py 
           groundstation/estimation.py groundstation/mcaplog groundstation/bus.py \
           groundstation/config.py groundstation/validation.py groundstation/runtime_stats.py \
           groundstation/runtime_core.py groundstation/runtime_requests.py groundstation/runtime_downlink.py \
-          groundstation/runtime_vehicle.py \
+          groundstation/runtime_vehicle.py groundstation/runtime_loop.py \
           groundstation/flightscript.py \
           firmware_emu/dynamics.py firmware_emu/vehicles.py firmware_emu/imu.py \
           firmware_emu/autopilot.py firmware_emu/autopilot_calibration.py \

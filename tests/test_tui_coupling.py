@@ -103,28 +103,36 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
                 return "" if w is None or w.schedule is None else w.schedule.stage
 
             await until("the docking stage", lambda: stage() == "dock", 30)
-            text = screen_text(app)
-            assert "schedule intercept" in text and "▶" in text, text
-            assert "intercept:dock" in text  # the vehicle panel's line
-            assert "launch -> reacquire" in text and "pursuit -> dock" in text  # the switches
+
+            def shows(*parts: str) -> Callable[[], bool]:
+                return lambda: all(p in screen_text(app) for p in parts)
+
+            # the panel redraws on the next snapshot (≤ 0.1 s); the switches as events arrive
+            await until("the dock stage drawn", shows("schedule intercept", "▶", "intercept:dock",
+                        "launch -> reacquire", "pursuit -> dock"), 3)  # fmt: skip
             # live retune of the stage in force: the dock gains with kd z raised a little
             row = app.query_one("#gains-veh-quad1")
             for term, vals in (("kp", DOCK.kp), ("kd", (*DOCK.kd[:2], 3.3))):
                 for ax, val in zip("xyz", vals, strict=True):
                     row.query_one(f"#{term}-{ax}", Input).value = f"{val:g}"
             await pilot.click("#apply-veh-quad1")
-            await until("the retune", lambda: any("stage dock retuned" in s or
+            gain_status = app.query_one("#status-veh-quad1", Static)
+
+            def gain_answer() -> str:
+                c = gain_status.content
+                return c.plain if isinstance(c, Text) else str(c)
+
+            await until("the Apply press", lambda: gain_answer() != "", 3)
+            await until("the runtime's answer", lambda: gain_answer().startswith("✓"), 5)
+            await until("the retune event", lambda: any("stage dock retuned" in s or
                         "stage moderate retuned" in s for s in app.schedule_lines), 5)  # fmt: skip
-            assert "✓ gains applied" in screen_text(app)
 
             await until("coupled", lambda: (w := view("quad1")) is not None
                         and w.station_mode == "coupled", 45)  # fmt: skip
             w2 = view("quad2")
             assert w2 is not None and w2.station_mode == "coupled"
-            await pilot.pause(0.3)
-            text = screen_text(app)
-            assert "station coupled" in text and "joint:moderate" in text
-            assert "coupled" in text and "static-coupling: coupled" in text
+            await until("coupling drawn", shows("station coupled", "joint:moderate",
+                        "static-coupling: coupled"), 3)  # fmt: skip
 
             await until("the stack landed", lambda: all((w := view(v)) and w.station_mode ==
                         "idle" for v in app.vehicles), 40)  # fmt: skip
@@ -132,7 +140,7 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
                         for v in app.vehicles), 5)  # fmt: skip
             lo = view("quad2")
             assert lo is not None and lo.position is not None and lo.position[2] < 0.05
-            assert "static-coupling: done" in screen_text(app)
+            await until("done drawn", shows("static-coupling: done"), 3)
             await pilot.press("ctrl+q")
     finally:
         client.stop()
