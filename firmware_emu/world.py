@@ -32,6 +32,7 @@ from firmware_emu.world_coupling import (
     CouplingConfig,
     attempt,
     bounce,
+    check_coupling_inertia,
     couple,
     coupled_wake_factors,
     face_gap,
@@ -148,6 +149,15 @@ class World:
         off = ap.params.pulse_off_us
         v = SimVehicle(name, fly, plant, imu, ap, tuple([off] * fly.n_rotors), bare_params=params)
         self.vehicles[name] = v
+        c = self.coupling
+        if (
+            c is not None
+            and name in (c.upper, c.lower)
+            and {c.upper, c.lower} <= set(self.vehicles)
+        ):
+            up, lo = self.vehicles[c.upper].bare_params, self.vehicles[c.lower].bare_params
+            assert up is not None and lo is not None
+            check_coupling_inertia(c, up, lo)  # fail before flight, not at capture
         return v
 
     def push(self, name: str, t0: float, duration: float, force_n: np.ndarray) -> None:

@@ -223,3 +223,16 @@ def test_check_coupling_inertia_fails_fast_for_an_asymmetric_lower_only() -> Non
     asym = replace(HORC250, inertia_kg_m2=(2e-3, 1e-3, 3e-3))
     with pytest.raises(CouplingError, match="products of inertia"):
         check_coupling_inertia(cfg, HORC250, asym)
+
+
+def test_a_world_with_a_pair_the_plant_cannot_couple_fails_before_flight() -> None:
+    from firmware_emu.world import World
+
+    asym = replace(HORC250, inertia_kg_m2=(2e-3, 1e-3, 3e-3))
+    world = World(coupling=CouplingConfig("upper", "lower"))
+    world.add_vehicle("upper", HORC250)
+    with pytest.raises(CouplingError, match="products of inertia"):
+        world.add_vehicle("lower", asym, (1.0, 0.0, 0.0))
+    ok = World(coupling=CouplingConfig("upper", "lower"))
+    ok.add_vehicle("lower", HORC250)
+    ok.add_vehicle("upper", HORC250, (1.0, 0.0, 0.0))  # symmetric pair: accepted, either order
