@@ -29,6 +29,11 @@ pytestmark = pytest.mark.asyncio
 SIZE = (150, 56)
 
 
+def plain(w: Static) -> str:
+    c = w.content
+    return c.plain if isinstance(c, Text) else str(c)
+
+
 def screen_text(app: QuadlinkApp) -> str:
     return "\n".join(strip.text for strip in app.screen._compositor.render_strips())
 
@@ -92,8 +97,7 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
             status = app.query_one("#scenario-status", Static)
 
             def answer() -> str:
-                c = status.content
-                return c.plain if isinstance(c, Text) else str(c)
+                return plain(status)
 
             await until("the runtime's answer", lambda: answer() != "", 5)
             assert answer().startswith("✓ static-coupling started"), answer()
@@ -119,8 +123,7 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
             gain_status = app.query_one("#status-veh-quad1", Static)
 
             def gain_answer() -> str:
-                c = gain_status.content
-                return c.plain if isinstance(c, Text) else str(c)
+                return plain(gain_status)
 
             await until("the Apply press", lambda: gain_answer() != "", 3)
             await until("the runtime's answer", lambda: gain_answer().startswith("✓"), 5)
