@@ -26,8 +26,8 @@ from mcap.writer import CompressionType
 
 from groundstation.mcaplog import LogWriter, fastjson, pose_in_frame, read_messages, summary
 from groundstation.mcaplog import vehicle_state as vehicle_state_payload
+from groundstation.mcaplog.records import McapRecordWriter
 from groundstation.mcaplog.recover import recover
-from groundstation.mcaplog.writer import McapRecordWriter
 
 
 def write_log(path: Path, minutes: float, backend: Literal["fast", "mcap"] = "fast") -> int:

@@ -22,8 +22,8 @@ from mcap.writer import CompressionType, Writer
 from test_mcaplog import SAMPLES, FakeClock, all_topics  # tests/ is on sys.path
 
 from groundstation.mcaplog import LogWriter, fastjson, read_messages, summary
+from groundstation.mcaplog.records import McapRecordWriter
 from groundstation.mcaplog.schemas import SCHEMAS
-from groundstation.mcaplog.writer import McapRecordWriter
 
 # --- JSON -----------------------------------------------------------------------------------
 

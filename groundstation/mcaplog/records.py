@@ -1,0 +1,290 @@
+"""`McapRecordWriter`: MCAP records written as `mcap.writer.Writer` writes them, faster.
+
+The same calls give the same bytes as the library's writer (tests/test_mcaplog_speed.py,
+across compressions, chunk sizes and flushes), but the per-message work is ~1 µs instead of
+~4–5 µs: a message is packed with one precomputed `struct`, appended to the chunk buffer, and
+its index entry kept in an `array`. Chunks, message indexes, the summary and the footer use
+the library's record classes. `LogWriter` (writer.py) is its only user in the package.
+"""
+
+from __future__ import annotations
+
+import struct
+import sys
+import zlib
+from array import array
+from collections.abc import Callable
+from typing import IO, Any
+
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import (
+    Channel,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    McapRecord,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
+from mcap.writer import MCAP0_MAGIC, CompressionType
+
+_MSG_HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, log, publish
+_MSG_INDEX_HEAD = struct.Struct("<BQHI")  # opcode, record length, channel, records length
+_CHUNK_HEAD = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
+_OP_MESSAGE = int(Opcode.MESSAGE)
+_OP_MESSAGE_INDEX = int(Opcode.MESSAGE_INDEX)
+_OP_CHUNK = int(Opcode.CHUNK)
+_BIG_ENDIAN = sys.byteorder == "big"
+_NO_TIME = 1 << 64  # above every uint64 log time
+
+
+def _record(rec: McapRecord) -> bytes:
+    b = RecordBuilder()
+    rec.write(b)
+    return bytes(b.end())
+
+
+class McapRecordWriter:
+    """The subset of `mcap.writer.Writer` that LogWriter uses, with a fast message path.
+
+    It writes the same bytes as `mcap.writer.Writer(stream, chunk_size, compression)` with the
+    library's defaults (all indexes, repeated schemas and channels, statistics, summary
+    offsets, chunk and summary CRCs, no data-section CRC) for the same calls: the rare records
+    (header, schemas, channels, metadata, summary) go through the library's own record classes,
+    and only the per-message work is done here: one `struct.pack` of the message header into
+    the chunk's `bytearray`, the message index kept as an `array('Q')` per channel and packed
+    once per chunk, the file statistics folded in per chunk. (mcap 1.6's writer builds a
+    `Message` dataclass and makes ~15 Python calls per message: ~4-5 us; this ~0.6-1 us.)
+    tests/test_mcaplog_speed.py checks the byte identity against the library.
+    """
+
+    def __init__(
+        self,
+        stream: IO[bytes],
+        chunk_size: int = 1024 * 1024,
+        compression: CompressionType = CompressionType.ZSTD,
+    ) -> None:
+        self._stream = stream
+        self._chunk_size = chunk_size
+        if compression == CompressionType.ZSTD:
+            import zstandard
+
+            self._compression = "zstd"
+            self._compress: Callable[[bytes], bytes] = zstandard.ZstdCompressor().compress
+        elif compression == CompressionType.LZ4:
+            import lz4.frame
+
+            self._compression = "lz4"
+            self._compress = lz4.frame.compress
+        else:
+            self._compression = ""
+            self._compress = bytes
+        self._pos = 0
+        self._schemas: list[Schema] = []
+        self._channels: list[Channel] = []
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        # the chunk in progress
+        self._chunk = bytearray()
+        self._chunk_start = _NO_TIME  # lowest log time in the chunk (_NO_TIME while empty)
+        self._chunk_end = 0
+        self._index: dict[int, array[int]] = {}  # channel -> log_time, offset, log_time, ...
+        # statistics
+        self._message_count = 0
+        self._start_time = 0
+        self._end_time = 0
+        self._channel_counts: dict[int, int] = {}
+        self._chunk_count = 0
+        self._metadata_count = 0
+
+    def _write(self, data: bytes) -> None:
+        self._stream.write(data)
+        self._pos += len(data)
+
+    def start(self, profile: str = "", library: str = "") -> None:
+        self._pos = self._stream.tell()
+        self._write(MCAP0_MAGIC)
+        self._write(_record(Header(profile, library)))
+
+    def register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        schema = Schema(id=len(self._schemas) + 1, data=data, encoding=encoding, name=name)
+        self._schemas.append(schema)
+        self._chunk += _record(schema)
+        self._maybe_finalize_chunk()
+        return schema.id
+
+    def register_channel(
+        self,
+        topic: str,
+        message_encoding: str,
+        schema_id: int,
+        metadata: dict[str, str] | None = None,
+    ) -> int:
+        channel = Channel(
+            id=len(self._channels) + 1,
+            topic=topic,
+            message_encoding=message_encoding,
+            schema_id=schema_id,
+            metadata=dict(metadata or {}),
+        )
+        self._channels.append(channel)
+        self._chunk += _record(channel)
+        self._maybe_finalize_chunk()
+        return channel.id
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        self._metadata_count += 1
+        rec = _record(Metadata(name=name, metadata=data))
+        self._metadata_indexes.append(MetadataIndex(offset=self._pos, length=len(rec), name=name))
+        self._write(rec)
+
+    def add_message(
+        self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
+    ) -> None:
+        # the hot path: the file-wide statistics are folded in per chunk (_finalize_chunk)
+        chunk = self._chunk
+        offset = len(chunk)
+        chunk += _MSG_HEAD.pack(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time,
+                                publish_time)  # fmt: skip
+        chunk += data
+        idx = self._index.get(channel_id)
+        if idx is None:
+            idx = self._index[channel_id] = array("Q")
+        idx.append(log_time)
+        idx.append(offset)
+        if log_time < self._chunk_start:
+            self._chunk_start = log_time
+        if log_time > self._chunk_end:
+            self._chunk_end = log_time
+        if len(chunk) > self._chunk_size:
+            self._finalize_chunk()
+
+    def _maybe_finalize_chunk(self) -> None:
+        if len(self._chunk) > self._chunk_size:
+            self._finalize_chunk()
+
+    def _finalize_chunk(self) -> None:
+        if not self._index:  # no message in the chunk (maybe schemas or channels: they wait)
+            return
+        self._chunk_count += 1
+        # the file-wide statistics, as mcap's writer keeps them per message
+        if self._message_count == 0 or self._chunk_start < self._start_time:
+            self._start_time = self._chunk_start
+        if self._chunk_end > self._end_time:
+            self._end_time = self._chunk_end
+        counts = self._channel_counts
+        for cid, idx in self._index.items():  # channels in order of first message, as mcap
+            n = len(idx) // 2
+            counts[cid] = counts.get(cid, 0) + n
+            self._message_count += n
+        data = bytes(self._chunk)
+        compressed = self._compress(data)
+        name = self._compression.encode()
+        body_len = 8 + 8 + 8 + 4 + 4 + len(name) + 8 + len(compressed)
+        head = (
+            _CHUNK_HEAD.pack(_OP_CHUNK, body_len, self._chunk_start, self._chunk_end, len(data),
+                             zlib.crc32(data))
+            + struct.pack("<I", len(name)) + name + struct.pack("<Q", len(compressed))
+        )  # fmt: skip
+        chunk_start = self._pos
+        self._write(head)
+        self._write(compressed)
+        index_start = self._pos
+        offsets: dict[int, int] = {}
+        parts: list[bytes] = []
+        n = 0
+        for cid, idx in self._index.items():
+            if _BIG_ENDIAN:  # pragma: no cover
+                idx.byteswap()
+            entries = idx.tobytes()
+            offsets[cid] = index_start + n
+            rec = _MSG_INDEX_HEAD.pack(_OP_MESSAGE_INDEX, 6 + len(entries), cid, len(entries))
+            parts.append(rec)
+            parts.append(entries)
+            n += len(rec) + len(entries)
+        self._write(b"".join(parts))
+        self._chunk_indexes.append(
+            ChunkIndex(
+                message_start_time=self._chunk_start,
+                message_end_time=self._chunk_end,
+                chunk_start_offset=chunk_start,
+                chunk_length=len(head) + len(compressed),
+                message_index_offsets=offsets,
+                message_index_length=n,
+                compression=self._compression,
+                compressed_size=len(compressed),
+                uncompressed_size=len(data),
+            )
+        )
+        self._chunk = bytearray()
+        self._chunk_start = _NO_TIME
+        self._chunk_end = 0
+        self._index = {}
+
+    def flush(self) -> None:
+        """End the chunk in progress (if it has messages) and flush the stream."""
+        self._finalize_chunk()
+        self._stream.flush()
+
+    def finish(self) -> None:
+        """The last chunk, data end, summary and footer, as `mcap.writer.Writer.finish`."""
+        self._finalize_chunk()
+        self._write(_record(DataEnd(data_section_crc=0)))
+        summary_start = self._pos
+        b = RecordBuilder()
+        offsets: list[SummaryOffset] = []
+
+        def group(opcode: Opcode, records: list[Any]) -> None:
+            start = b.count
+            for r in records:
+                r.write(b)
+            offsets.append(
+                SummaryOffset(
+                    group_opcode=opcode,
+                    group_start=summary_start + start,
+                    group_length=b.count - start,
+                )
+            )
+
+        group(Opcode.SCHEMA, self._schemas)
+        group(Opcode.CHANNEL, self._channels)
+        stats = Statistics(
+            attachment_count=0,
+            channel_count=len(self._channels),
+            channel_message_counts=self._channel_counts,
+            chunk_count=self._chunk_count,
+            message_count=self._message_count,
+            metadata_count=self._metadata_count,
+            message_start_time=self._start_time,
+            message_end_time=self._end_time,
+            schema_count=len(self._schemas),
+        )
+        group(Opcode.STATISTICS, [stats])
+        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        group(Opcode.ATTACHMENT_INDEX, [])
+        group(Opcode.METADATA_INDEX, self._metadata_indexes)
+        summary_offset_start = summary_start + b.count
+        for o in offsets:
+            o.write(b)
+        summary = bytes(b.end())
+        crc = zlib.crc32(summary)
+        crc = zlib.crc32(
+            struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, summary_offset_start),
+            crc,
+        )
+        self._write(summary)
+        self._write(
+            _record(
+                Footer(
+                    summary_start=summary_start,
+                    summary_offset_start=summary_offset_start,
+                    summary_crc=crc,
+                )
+            )
+        )
+        self._write(MCAP0_MAGIC)
