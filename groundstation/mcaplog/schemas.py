@@ -11,10 +11,24 @@ import enum
 import json
 from typing import Any
 
+from groundstation.mcaplog.schema_build import JsonSchema
+from groundstation.mcaplog.schema_build import num as _num
+from groundstation.mcaplog.schema_build import obj as _obj
+from groundstation.mcaplog.schema_build import vec3 as _vec3
+from groundstation.mcaplog.schemas_loop import (
+    AUTOPILOT_STATUS,
+    HL_COMMAND,
+    LINK_STATS,
+    LOOP_STATS,
+    OPERATOR_REQUEST,
+    RAW_BYTES,
+    SCENARIO_RESULT,
+    SETPOINT,
+    STATION_STATE,
+)
+
 SCHEMA_ENCODING = "jsonschema"
 MESSAGE_ENCODING = "json"
-
-JsonSchema = dict[str, Any]
 
 
 class LogLevel(enum.IntEnum):
@@ -26,32 +40,6 @@ class LogLevel(enum.IntEnum):
     WARNING = 3
     ERROR = 4
     FATAL = 5
-
-
-def _num(description: str) -> JsonSchema:
-    return {"type": "number", "description": description}
-
-
-def _obj(
-    properties: dict[str, JsonSchema],
-    required: list[str] | None = None,
-    *,
-    additional: bool = False,
-    title: str | None = None,
-    description: str | None = None,
-) -> JsonSchema:
-    s: JsonSchema = {"type": "object", "properties": properties}
-    s["required"] = list(properties) if required is None else required
-    s["additionalProperties"] = additional
-    if title is not None:
-        s["title"] = title
-    if description is not None:
-        s["description"] = description
-    return s
-
-
-def _vec3(description: str) -> JsonSchema:
-    return _obj({"x": _num("x"), "y": _num("y"), "z": _num("z")}, description=description)
 
 
 _TIME = _obj(
@@ -157,156 +145,6 @@ _MOTOR_PULSES = _obj(
     title="quadlink.MotorPulses",
 )
 
-_SATURATION = _obj(
-    {
-        "roll": {"type": "boolean"},
-        "pitch": {"type": "boolean"},
-        "thrust_low": {"type": "boolean"},
-        "thrust_high": {"type": "boolean"},
-    },
-    description="which outputs the limits clipped",
-)
-
-_HL_COMMAND = _obj(
-    {
-        "a_des": _vec3("PD output, inertial [m/s²]"),
-        "roll": _num("limited φ_des, body [rad]"),
-        "pitch": _num("limited θ_des, body [rad]"),
-        "yaw": _num("yaw set point, body [rad]"),
-        "thrust_n": _num("limited collective thrust [N]"),
-        "thrust_us": _num("collective ESC pulse [µs]"),
-        "saturated": _SATURATION,
-        "position_setpoint": _vec3("[m]"),
-        "velocity_setpoint": _vec3("[m/s]"),
-    },
-    required=["a_des", "roll", "pitch", "yaw", "thrust_n", "thrust_us", "saturated",
-              "position_setpoint"],
-    title="quadlink.HLCommand",
-    description="High-level controller output, body frame, before the IMU-frame conversion",
-)  # fmt: skip
-
-_SETPOINT = _obj(
-    {
-        "roll": _num("[rad] IMU frame"),
-        "pitch": _num("[rad] IMU frame"),
-        "yaw": _num("[rad] IMU frame"),
-        "thrust_us": _num("collective ESC pulse [µs]"),
-        "yaw_mocap": _num("measured yaw, IMU frame [rad]"),
-        "seq": {"type": "integer", "minimum": 0},
-    },
-    title="quadlink.Setpoint",
-    description="What goes on the wire each HL tick (groundstation.protocol.messages.Setpoint)",
-)
-
-_AUTOPILOT_STATUS = _obj(
-    {
-        "mode": {"type": "string"},
-        "led_on": {"type": "boolean", "description": "calibration LED (on until ready)"},
-        "calibration_remaining_s": _num("[s]"),
-        "armed": {"type": "boolean"},
-        "failsafe_stage": {"type": ["integer", "string"]},
-    },
-    required=[],
-    additional=True,
-    title="quadlink.AutopilotStatus",
-    description="Autopilot state and counters; permissive, extra fields allowed",
-)
-
-_SCENARIO_RESULT = _obj(
-    {
-        "name": {"type": "string"},
-        "passed": {"type": "boolean"},
-        "metrics": {"type": "object", "additionalProperties": True},
-    },
-    required=["name", "passed", "metrics"],
-    title="quadlink.ScenarioResult",
-)
-
-_LINK_STATS = _obj(
-    {
-        "bytes_tx": {"type": "integer", "minimum": 0},
-        "bytes_rx": {"type": "integer", "minimum": 0},
-        "frames_ok": {"type": "integer", "minimum": 0},
-        "frames_bad": {"type": "integer", "minimum": 0},
-        "latency_s": _num("[s]"),
-    },
-    required=[],
-    additional=True,
-    title="quadlink.LinkStats",
-    description="Link counters; permissive, extra fields allowed",
-)
-
-_RAW_BYTES = _obj(
-    {
-        "t": _num("[s]"),
-        "n": {"type": "integer", "minimum": 0, "description": "number of bytes"},
-        "hex": {"type": "string", "description": "the bytes, lowercase hex"},
-    },
-    required=["n", "hex"],
-    title="quadlink.RawBytes",
-    description="Raw serial bytes as read or written, for replay and protocol debugging",
-)
-
-_STATION_STATE = _obj(
-    {
-        "t": _num("runtime clock [s]"),
-        "mode": {"type": "string", "description": "idle | hold | goto | land | intercept | ..."},
-        "position_estimate": _vec3("alpha-beta filtered position [m]"),
-        "velocity_estimate": _vec3("alpha-beta velocity [m/s]"),
-        "position_setpoint": _vec3("operator set point [m]"),
-        "yaw_setpoint": _num("[rad]"),
-        "sent": {"type": "boolean", "description": "a set point went out on the link this tick"},
-        "mocap_age_s": {"type": ["number", "null"], "description": "age of the newest frame [s]"},
-        "gain_stage": {
-            "type": ["string", "null"],
-            "description": "gain schedule and stage in force (intercept/dock, joint/moderate)",
-        },
-        "gains": {
-            "type": "object",
-            "description": "position PD gains in force: kp [1/s²], kd [1/s] per axis",
-            "properties": {
-                "kp": {"type": "array", "items": {"type": "number"}},
-                "kd": {"type": "array", "items": {"type": "number"}},
-            },
-        },
-    },
-    required=["t", "mode", "position_estimate", "velocity_estimate", "position_setpoint", "sent"],
-    additional=True,
-    title="quadlink.StationState",
-    description="The ground station's high-level tick for one vehicle: mode, estimate, set point",
-)
-
-_OPERATOR_REQUEST = _obj(
-    {
-        "t": _num("runtime clock [s]"),
-        "kind": {"type": "string", "description": "SetTarget | VehicleAction | SetGains | ..."},
-        "request": {"type": "object", "additionalProperties": True},
-        "phase": {"type": "string", "enum": ["request", "result"]},
-        "ok": {"type": ["boolean", "null"]},
-        "message": {"type": "string"},
-    },
-    required=["t", "kind", "request", "phase"],
-    title="quadlink.OperatorRequest",
-    description="An operator request as received, and the runtime's answer (refusals say why)",
-)
-
-_LOOP_STATS = _obj(
-    {
-        "t": _num("runtime clock [s]"),
-        "rate_hz": _num("nominal high-level rate [Hz]"),
-        "ticks": {"type": "integer", "minimum": 0},
-        "period_error_p50_s": {"type": ["number", "null"]},
-        "period_error_p99_s": {"type": ["number", "null"]},
-        "period_error_max_s": _num("[s]"),
-        "overruns": {"type": "integer", "minimum": 0, "description": "periods > 2x nominal"},
-        "cpu_s": _num("user + system CPU time of the runtime process [s]"),
-    },
-    required=["t", "rate_hz", "ticks", "period_error_p50_s", "period_error_p99_s"],
-    additional=True,
-    title="quadlink.LoopStats",
-    description="Timing of the ground station's high-level loop since it started",
-)
-
 _FIRMWARE_SETUP = _obj(
     {
         "vehicle": {"type": "string"},
@@ -341,15 +179,15 @@ SCHEMAS: dict[str, JsonSchema] = {
     "quadlink.VehicleState": _VEHICLE_STATE,
     "quadlink.ImuSample": _IMU_SAMPLE,
     "quadlink.MotorPulses": _MOTOR_PULSES,
-    "quadlink.HLCommand": _HL_COMMAND,
-    "quadlink.Setpoint": _SETPOINT,
-    "quadlink.AutopilotStatus": _AUTOPILOT_STATUS,
-    "quadlink.ScenarioResult": _SCENARIO_RESULT,
-    "quadlink.LinkStats": _LINK_STATS,
-    "quadlink.RawBytes": _RAW_BYTES,
-    "quadlink.StationState": _STATION_STATE,
-    "quadlink.OperatorRequest": _OPERATOR_REQUEST,
-    "quadlink.LoopStats": _LOOP_STATS,
+    "quadlink.HLCommand": HL_COMMAND,
+    "quadlink.Setpoint": SETPOINT,
+    "quadlink.AutopilotStatus": AUTOPILOT_STATUS,
+    "quadlink.ScenarioResult": SCENARIO_RESULT,
+    "quadlink.LinkStats": LINK_STATS,
+    "quadlink.RawBytes": RAW_BYTES,
+    "quadlink.StationState": STATION_STATE,
+    "quadlink.OperatorRequest": OPERATOR_REQUEST,
+    "quadlink.LoopStats": LOOP_STATS,
     "quadlink.FirmwareSetup": _FIRMWARE_SETUP,
     "quadlink.FirmwareTrace": _FIRMWARE_TRACE,
 }
