@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 from groundstation.bus import EventRecord, RequestResult, RuntimeClient, Snapshot, VehicleAction
-from groundstation.flightscript import EmulatorAction, FlightScript, ScriptRunner, condition
+from groundstation.flightscript import FlightScript, condition
+from groundstation.flightscript_runner import EmulatorAction, ScriptRunner
 
 POLL_S = 0.02
 

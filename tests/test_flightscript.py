@@ -16,13 +16,8 @@ from groundstation.bus import (
     VehicleAction,
     VehicleView,
 )
-from groundstation.flightscript import (
-    EmulatorAction,
-    ScriptError,
-    ScriptRunner,
-    load_script,
-    parse_script,
-)
+from groundstation.flightscript import ScriptError, load_script, parse_script
+from groundstation.flightscript_runner import EmulatorAction, ScriptRunner
 
 LINK = LinkView("loop://", "connected", "v2", 10, 20, 0, 0, 0.03, 0.04, 400, 400, 1920)
 VIEW = VehicleView(
