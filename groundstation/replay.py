@@ -11,7 +11,6 @@ last poll. UI requests are refused (a replay cannot fly anything), politely.
 from __future__ import annotations
 
 import bisect
-import math
 import re
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -29,8 +28,11 @@ from groundstation.bus import (
     UiRequest,
     VehicleView,
 )
+from groundstation.control.pd import PDGains
+from groundstation.control.schedule import GainSchedule, Stage
 from groundstation.mcaplog import EVENTS_TOPIC, LoggedMessage, read_messages
-from groundstation.scenarios.catalogue import INTERCEPT_SCHEDULE, JOINT_SCHEDULE
+from groundstation.scenarios.catalogue import SCHEDULES
+from groundstation.scenarios.runner import view_of
 
 SPEED_MIN, SPEED_MAX = 0.1, 50.0
 _LEVELS = {0: "info", 1: "info", 2: "info", 3: "warning", 4: "error", 5: "error"}
@@ -95,20 +97,25 @@ def _schedule(v: dict[str, Any], t_log: float | None) -> ScheduleView | None:
     if not stage_path or "/" not in stage_path:
         return None
     name, stage = stage_path.split("/", 1)
-    known = {s.name: s for s in (INTERCEPT_SCHEDULE, JOINT_SCHEDULE)}.get(name)
-    stages = tuple(s.name for s in known.stages) if known else (stage,)
-    i = stages.index(stage) if stage in stages else 0
-    adv = known.stages[i].advance if known and stage in stages else None
-    g = v.get("gains") or {}
-    kp = tuple(float(x) for x in g.get("kp", (math.nan,) * 3))
-    kd = tuple(float(x) for x in g.get("kd", (math.nan,) * 3))
+    catalogued = {s.name: s for s in SCHEDULES}.get(name)
+    default = None
+    if catalogued is not None and stage in [s.name for s in catalogued.stages]:
+        default = catalogued.stages[catalogued.index(stage)].gains
+    g = v.get("gains")
+    if isinstance(g, dict) and "kp" in g and "kd" in g:  # the logged gains, valid when written
+        gains = PDGains(kp=tuple(g["kp"]), kd=tuple(g["kd"]))
+    else:
+        gains = default or PDGains.uniform(0.0, 0.0)
+    schedule = (
+        catalogued
+        if default is not None and catalogued is not None
+        else (
+            GainSchedule(name, (Stage(stage, gains),))  # not in the catalogue
+        )
+    )
     since = v.get("stage_since")
-    return ScheduleView(
-        name, stage, i, stages,
-        0.0 if t_log is None or since is None else max(0.0, t_log - since),
-        (kp[0], kp[1], kp[2]), (kd[0], kd[1], kd[2]),
-        "" if adv is None or i + 1 >= len(stages) else adv.describe(),
-    )  # fmt: skip
+    in_stage = 0.0 if t_log is None or since is None else max(0.0, t_log - since)
+    return view_of(schedule, schedule.index(stage), in_stage, gains)
 
 
 def _view(name: str, v: dict[str, Any], t_log: float | None = None) -> VehicleView:

@@ -294,7 +294,7 @@ class StationCore(Downlink):
     def gains(self) -> dict[str, dict[str, tuple[float, float, float]]]:
         out = {}
         for n, st in self.fleet.stations.items():
-            g = st.hl_params.gains if st.scheduler is None else st.scheduler.gains
+            g = st.gains_in_force
             out[n] = {"kp": g.kp, "kd": g.kd}
         return out
 

@@ -150,7 +150,7 @@ def station_payload(
     t: float, tk: StationTick, st: VehicleStation, sent: bool, age: float | None
 ) -> dict[str, Any]:
     """The /<vehicle>/station record of one tick."""
-    g = st.hl_params.gains if st.scheduler is None else st.scheduler.gains
+    g = st.gains_in_force
     return {
         "t": t,
         "mode": tk.mode.value,

@@ -23,6 +23,7 @@ from groundstation.control.frames import wrap_angle, yaw_body_to_imu
 from groundstation.control.highlevel import HighLevelController, HLOutput, HLParams
 from groundstation.control.intercept import Docking, InterceptParams
 from groundstation.control.joint import JointOutput, JointParams, brake_setpoint, joint_outputs
+from groundstation.control.pd import PDGains
 from groundstation.control.schedule import GainSchedule, Scheduler
 from groundstation.control.trim import Trim
 from groundstation.estimation import AlphaBetaFilter
@@ -72,6 +73,11 @@ class VehicleStation:
         self._last_yaw = 0.0
         self._t_ref: float | None = None
         self._sat = False
+
+    @property
+    def gains_in_force(self) -> PDGains:
+        """The position gains flying now: the gain schedule's stage, else the station's own."""
+        return self.hl_params.gains if self.scheduler is None else self.scheduler.gains
 
     # -- operator requests -------------------------------------------------------------
     def goto(
@@ -291,7 +297,7 @@ class VehicleStation:
         else:
             target, vel_sp = self._reference(t, tr.pos, tr.vel)
         self.reference_pos = target
-        gains = self.hl_params.gains if self.scheduler is None else self.scheduler.gains
+        gains = self.gains_in_force
         if self.scheduler is not None:
             err = float(np.linalg.norm(target - tr.pos))
             self._pending.extend(self.scheduler.update(t, err))

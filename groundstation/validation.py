@@ -45,6 +45,14 @@ class Geofence:
             )
         return cls((v[0], v[1]), (v[2], v[3]), (v[4], v[5]))
 
+    def clamp(self, position: Sequence[float], margin_m: float = 0.0) -> tuple[float, float, float]:
+        """``position`` moved into the box shrunk by ``margin_m`` on every side [m]."""
+        x, y, z = (
+            min(max(float(p), lo + margin_m), hi - margin_m)
+            for p, (lo, hi) in zip(position, (self.x, self.y, self.z), strict=True)
+        )
+        return (x, y, z)
+
     def describe(self) -> str:
         return (
             f"x {self.x[0]:g}…{self.x[1]:g} m, y {self.y[0]:g}…{self.y[1]:g} m, "

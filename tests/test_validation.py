@@ -50,3 +50,12 @@ def test_geofence_parse_and_bad_fences() -> None:
         Geofence((1.0, -1.0))
     with pytest.raises(ValueError, match="ground"):
         Geofence(z=(-1.0, 2.0))
+
+
+def test_geofence_clamp_keeps_a_margin_inside_every_side() -> None:
+    from groundstation.validation import Geofence
+
+    fence = Geofence()
+    assert fence.clamp((5.0, -4.0, 1.0), 0.3) == (2.7, -2.7, 1.0)
+    assert fence.clamp((0.1, 0.2, 9.0)) == (0.1, 0.2, 2.5)
+    assert fence.clamp((0.0, 0.0, -1.0), 0.3) == (0.0, 0.0, 0.3)

@@ -105,4 +105,5 @@ INTERCEPT = LiveScenario(
     timeout_s=60.0,
     figure="3.10",
 )
+SCHEDULES = (INTERCEPT_SCHEDULE, JOINT_SCHEDULE)  # every schedule a scenario flies
 LIVE_SCENARIOS: dict[str, LiveScenario] = {s.name: s for s in (STATIC_COUPLING, INTERCEPT)}

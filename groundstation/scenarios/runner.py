@@ -16,6 +16,8 @@ import math
 import numpy as np
 
 from groundstation.bus import ScheduleView
+from groundstation.control.pd import PDGains
+from groundstation.control.schedule import GainSchedule
 from groundstation.fleet import CouplingPlan, GroundStation
 from groundstation.scenarios.catalogue import AfterCoupling, LiveScenario
 from groundstation.scenarios.pair import PairConfig
@@ -61,29 +63,31 @@ def after_coupling(
     base = st.track.pos if a.relative else np.zeros(3)
     pos = base + np.asarray(a.position, dtype=float)
     if fence is not None:
-        for i, (lo, hi) in enumerate((fence.x, fence.y, fence.z)):
-            pos[i] = min(max(pos[i], lo + margin_m), hi - margin_m)
+        pos = np.asarray(fence.clamp(pos, margin_m))
     gs.goto(t, upper, (float(pos[0]), float(pos[1]), float(pos[2])), st.yaw_sp)
     return f"the stack flies to ({pos[0]:.2f}, {pos[1]:.2f}, {pos[2]:.2f}) m"
+
+
+def view_of(schedule: GainSchedule, index: int, in_stage_s: float, gains: PDGains) -> ScheduleView:
+    """A `ScheduleView` of ``schedule`` at stage ``index`` (live and replayed alike)."""
+    adv = schedule.stages[index].advance
+    last = index + 1 >= len(schedule.stages)
+    return ScheduleView(
+        schedule.name,
+        schedule.stages[index].name,
+        index,
+        tuple(x.name for x in schedule.stages),
+        in_stage_s,
+        gains.kp,
+        gains.kd,
+        "" if adv is None or last else adv.describe(),
+    )
 
 
 def schedule_view(t: float, st: VehicleStation) -> ScheduleView | None:
     """Where ``st``'s gain schedule is, for the UI (None without one)."""
     s = st.scheduler
-    if s is None:
-        return None
-    adv = s.stage.advance
-    last = s.i + 1 >= len(s.schedule.stages)
-    return ScheduleView(
-        s.schedule.name,
-        s.stage.name,
-        s.i,
-        tuple(x.name for x in s.schedule.stages),
-        t - s.t_entered,
-        s.gains.kp,
-        s.gains.kd,
-        "" if adv is None or last else adv.describe(),
-    )
+    return None if s is None else view_of(s.schedule, s.i, t - s.t_entered, s.gains)
 
 
 class ScenarioRun:

@@ -30,13 +30,12 @@ from textual.widgets import Button, Input, Label, Static
 
 from groundstation.bus import SetGains, Snapshot, StartScenario
 from groundstation.control.schedule import GainSchedule
-from groundstation.scenarios.catalogue import INTERCEPT_SCHEDULE, JOINT_SCHEDULE, LIVE_SCENARIOS
+from groundstation.scenarios.catalogue import INTERCEPT_SCHEDULE, LIVE_SCENARIOS, SCHEDULES
 from groundstation.tui.messages import Request
 from groundstation.tui.widgets.vehicle_column import column_id
 
 SCENARIOS = tuple((s.name, s.description) for s in LIVE_SCENARIOS.values())
 TERMS = ("kp", "kd")
-SCHEDULES = (INTERCEPT_SCHEDULE, JOINT_SCHEDULE)
 
 
 def _g(v: tuple[float, float, float]) -> str:
