@@ -97,8 +97,16 @@ def test_emulator_killed_mid_flight_and_restarted(tmp_path: Path) -> None:
     assert any("telemetry: calibrating" in m and t > t_up for t, m in ev)  # the fresh boot
     station = _times(log, "/quad1/station")
     assert max(b - a for a, b in itertools.pairwise(station)) < 0.5  # ticking all along
+    # the bytes stop only for the outage: the loss is seen at once (the pty hangs up), the
+    # fresh boot talks soon after the reopen (its process start is in there, hence the slack),
+    # and outside the outage they never pause
     rx = _times(log, "/quad1/serial/rx")
-    assert max(b - a for a, b in itertools.pairwise(rx)) < outage + 0.3
+    last_before = max(t for t in rx if t <= t_lost)
+    first_after = min(t for t in rx if t >= t_up)
+    assert t_lost - last_before < 0.5
+    assert first_after - t_up < 2.0
+    flying = [(a, b) for a, b in itertools.pairwise(rx) if b <= last_before or a >= first_after]
+    assert max(b - a for a, b in flying) < 0.5
     every = sorted(m.log_time_ns for m in read_messages(log))
     assert max(b - a for a, b in itertools.pairwise(every)) / 1e9 < outage
 

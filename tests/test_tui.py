@@ -385,6 +385,25 @@ async def test_fields_follow_applied_set_point_until_the_operator_stages() -> No
         assert z.value == "0.00" and not entry(app, "quad1").dirty
 
 
+async def test_a_set_point_that_races_the_mount_is_shown_once_the_fields_exist() -> None:
+    """A snapshot can reach a column before its fields are composed (seen in CI: NoMatches
+    '#sp-x' killed the app); the entry keeps the set point and shows it after mounting."""
+    client = ScriptedClient([two()])
+    app = QuadlinkApp(client)
+    async with app.run_test(size=SIZE) as pilot:
+        await settle(pilot)
+        late = SetpointEntry("quad9")
+        late.set_applied((0.5, -0.25, 1.25), math.radians(90.0))  # before it has any field
+        await app.column("quad1").mount(late)
+        await pilot.pause(0.1)
+        assert [late.field(f).value for f in ("x", "y", "z", "yaw")] == [
+            "0.50",
+            "-0.25",
+            "1.25",
+            "90.0",
+        ]
+
+
 async def test_quit_sends_shutdown_once() -> None:
     client = ScriptedClient([two()])
     app = QuadlinkApp(client)

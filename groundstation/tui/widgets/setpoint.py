@@ -15,6 +15,7 @@ from rich.text import Text
 from textual import on
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
+from textual.css.query import NoMatches
 from textual.widgets import Input, Label, Static
 
 from groundstation.bus import SetTarget
@@ -73,9 +74,21 @@ class SetpointEntry(Vertical):
         if applied == self.applied:
             return
         self.applied = applied
+        self._follow_applied()
+
+    def on_mount(self) -> None:
+        # a set point that came down before the fields were composed is shown once they are
+        self.call_after_refresh(self._follow_applied)
+
+    def _follow_applied(self) -> None:
+        if self.applied is None:
+            return
+        try:
+            fields = [self.field(f) for f in FIELDS]
+        except NoMatches:  # not composed yet (a snapshot raced the mount): on_mount shows it
+            return
         if not self.dirty:
-            for f, v in zip(FIELDS, applied, strict=True):
-                inp = self.field(f)
+            for f, inp, v in zip(FIELDS, fields, self.applied, strict=True):
                 if not inp.has_focus:
                     self._write(f, v)
         self._show_staged()
