@@ -21,6 +21,7 @@ from groundstation.control.joint import CouplingDetector, DetectorParams, JointP
 from groundstation.control.schedule import GainSchedule
 from groundstation.mocap import MocapFrame
 from groundstation.station import Mode, StationTick, Track, VehicleStation
+from groundstation.validation import Geofence
 
 TARGET_MANEUVER = "target_maneuver"  # the event a new set point of a chased vehicle raises
 
@@ -39,10 +40,19 @@ class CouplingPlan:
 
 
 class GroundStation:
-    """All vehicles' stations, ticked together."""
+    """All vehicles' stations, ticked together.
 
-    def __init__(self, stations: Mapping[str, VehicleStation]) -> None:
+    With a ``fence`` (the live runtime's geofence) the brake set point of a stack caught moving
+    is kept ``fence_margin_m`` inside it; the lockstep scenarios fly in free space (none)."""
+
+    def __init__(
+        self,
+        stations: Mapping[str, VehicleStation],
+        fence: Geofence | None = None,
+        fence_margin_m: float = 0.3,
+    ) -> None:
         self.stations = dict(stations)
+        self.fence, self.fence_margin_m = fence, fence_margin_m
         self.plans: dict[str, CouplingPlan] = {}
         self._detectors: dict[str, CouplingDetector] = {}
         self.coupled_at: dict[str, float] = {}  # upper → time the coupling was detected [s]
@@ -116,6 +126,16 @@ class GroundStation:
         )
         up.couple(t, plan.lower, True, plan.joint, plan.joint_schedule)
         lo.couple(t, plan.upper, False, plan.joint)
+        if self.fence is not None:
+            caught = (float(up.pos_sp[0]), float(up.pos_sp[1]), float(up.pos_sp[2]))
+            inside = self.fence.clamp(caught, self.fence_margin_m)
+            if inside != caught:
+                up.note(
+                    f"{plan.upper}: brake set point ({', '.join(f'{c:.2f}' for c in caught)}) m "
+                    f"moved {self.fence_margin_m:g} m inside the geofence, to "
+                    f"({', '.join(f'{c:.2f}' for c in inside)}) m"
+                )
+                up.pos_sp = np.array(inside, dtype=float)
 
     @staticmethod
     def _hand_over(up: VehicleStation, lo: VehicleStation) -> None:

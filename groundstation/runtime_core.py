@@ -105,7 +105,8 @@ class StationCore(Downlink):
                     c.station_config() if pair is None else pair.station_config(c),
                 )
                 for c in vehicles
-            }
+            },
+            fence=self.settings.geofence,
         )
         self.events: list[EventRecord] = []
         self.results: list[RequestResult] = []

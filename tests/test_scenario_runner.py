@@ -22,6 +22,7 @@ from groundstation.scenarios.runner import (
     DONE,
     ScenarioError,
     ScenarioRun,
+    plan_for,
     schedule_view,
 )
 from groundstation.scenarios.runner import INTERCEPT as RUN_INTERCEPT
@@ -31,10 +32,11 @@ from groundstation.validation import Geofence
 PAIR = PairConfig.parse("quad1:quad2")
 
 
-def fleet() -> GroundStation:
+def fleet(fence: Geofence | None = None) -> GroundStation:
     cfgs = [PAIR.vehicle_config(HORC250.renamed(n)) for n in ("quad1", "quad2")]
     return GroundStation(
-        {c.name: VehicleStation(c.name, c.hl_params(), PAIR.station_config(c)) for c in cfgs}
+        {c.name: VehicleStation(c.name, c.hl_params(), PAIR.station_config(c)) for c in cfgs},
+        fence=fence,
     )
 
 
@@ -161,3 +163,32 @@ def test_schedule_view_and_live_retune_of_the_stage_in_force() -> None:
     assert s.gains.kp == (1.2, 1.2, 1.5) and s.stage.name == "launch"
     assert s.schedule.stages[1].gains == INTERCEPT_SCHEDULE.stages[1].gains  # others untouched
     assert INTERCEPT_SCHEDULE.stages[0].gains.kp == (1.0, 1.0, 1.5)  # the catalogue is data
+
+
+def test_a_stack_caught_moving_at_the_fence_brakes_to_a_point_inside_it() -> None:
+    """The brake set point (p + v kd/kp, up to 0.4 m on) of a stack caught at 0.4 m/s, 0.1 m
+    from the fence, would lie outside it: it is moved 0.3 m inside, and the operator told."""
+    fence = Geofence(x=(-2.0, 2.0))
+    off = PAIR.data.linkage_offset_m
+    for fenced, want_x in ((fence, 1.7), (None, None)):
+        gs = fleet(fenced)
+        x, t, v = 1.7, 0.0, 0.4
+        for _ in range(10):  # both seen flying +x together, the upper on the lower
+            see(gs, t, quad1=(x, 0.0, 1.0 + off), quad2=(x, 0.0, 1.0))
+            t, x = t + 0.05, x + v * 0.05
+        gs.goto(t, "quad2", (x, 0.0, 1.0), velocity=(v, 0.0, 0.0))
+        gs.start_intercept(t, plan_for(INTERCEPT, PAIR))
+        events: list[str] = []
+        while "quad1" not in gs.coupled_at and t < 1.0:
+            frames = {"quad1": (x, 0.0, 1.0 + off), "quad2": (x, 0.0, 1.0)}
+            ticks = gs.tick(t, {n: MocapFrame(t, p, 0.0) for n, p in frames.items()})
+            events += ticks["quad1"].events
+            t, x = t + 0.05, x + v * 0.05
+        up = gs.stations["quad1"]
+        assert up.mode is Mode.COUPLED, t
+        notes = [m for m in events if "brake set point" in m]
+        if want_x is None:  # free space: the brake point is ahead of the stack, past x = 2
+            assert up.pos_sp[0] > 2.0 and notes == []
+        else:
+            assert up.pos_sp[0] == pytest.approx(want_x) and len(notes) == 1, notes
+            assert up.pos_sp[2] == pytest.approx(1.0 + off, abs=0.05)
