@@ -5,6 +5,8 @@
 #   make host       the core as a host shared library (for tests/test_firmware_*.py)
 #   make bench      the simavr cycle-count harness (ELF)
 #   make cycles     run the harness under simavr; fails above CYCLE_BUDGET_PCT of 80,000 cycles
+#   make wdt-test   the simavr watchdog harness (ELF; board/watchdog.o + bench/wdt_test.cpp)
+#   make wdt-sim    run it under simavr (tests/test_firmware_watchdog.py checks its output)
 #   make clean
 #
 # Toolchain: Debian's gcc-avr, avr-libc, arduino-core-avr (the Arduino core is compiled from
@@ -59,9 +61,10 @@ SKETCH_OBJ := $(AVRDIR)/quadlink_apm.o
 ELF := $(AVRDIR)/quadlink_apm.elf
 HEX := $(AVRDIR)/quadlink_apm.hex
 BENCH_ELF := $(AVRDIR)/bench.elf
+WDT_ELF := $(AVRDIR)/wdt_test.elf
 HOSTLIB := $(HOSTDIR)/libquadlink_core.so
 
-.PHONY: all firmware host bench cycles size clean
+.PHONY: all firmware host bench cycles size wdt-test wdt-sim clean
 .DELETE_ON_ERROR:
 
 all: firmware cycles
@@ -71,6 +74,8 @@ firmware: $(HEX) size
 host: $(HOSTLIB)
 
 bench: $(BENCH_ELF)
+
+wdt-test: $(WDT_ELF)
 
 # ---------------------------------------------------------------- AVR
 $(AVRDIR)/core/%.o: core/%.cpp $(CORE_HDR) | $(AVRDIR)/core
@@ -130,6 +135,17 @@ $(BENCH_ELF): $(AVRDIR)/bench/cycles_main.o $(CORE_OBJ)
 
 cycles: $(BENCH_ELF)
 	@$(PYTHON) ../benchmarks/firmware_cycles.py --elf $(BENCH_ELF) --budget-pct $(CYCLE_BUDGET_PCT)
+
+# ---------------------------------------------------------------- simavr watchdog proof
+# the firmware's own board/watchdog.o (same object as in the ELF above), no Arduino core
+$(AVRDIR)/bench/wdt_test.o: board/watchdog.h
+
+$(WDT_ELF): $(AVRDIR)/bench/wdt_test.o $(AVRDIR)/board/watchdog.o
+	@$(if $(V),:,echo '  LD      $@')
+	$(Q)$(CXX) $(LDFLAGS) -o $@ $^
+
+wdt-sim: $(WDT_ELF)
+	simavr -m $(MCU) -f $(F_CPU:UL=) $(WDT_ELF)
 
 # ---------------------------------------------------------------- host library
 HOSTFLAGS := -std=c++11 -O2 -fPIC -shared -ffp-contract=off -fvisibility=hidden -Wall -Wextra -Werror

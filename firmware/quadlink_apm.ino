@@ -8,12 +8,19 @@
  * The order of receive / outgoing / step is the twin's (firmware_emu/serve.py). Everything that
  * decides something is in core/ (portable, tested on the host against firmware_emu); this file
  * and board/ only move bytes and registers.
+ *
+ * Watchdog (board/watchdog.h): armed at the end of setup() with a 64 ms timeout (WDTO_60MS,
+ * ~6x the longest legitimate gap between two completed iterations) and kicked once per
+ * completed iteration. If loop() hangs, the MCU resets: the ESC pins go to their reset state
+ * (inputs, no pulses) and the firmware boots as after power-up (ESCs at pulse_off, disarmed,
+ * calibration), so a hang stops the motors instead of flying on at the last throttle.
  */
 #include <Arduino.h>
 
 #include "board/board.h"
 #include "board/esc.h"
 #include "board/mpu6000.h"
+#include "board/watchdog.h"
 #include "core/comms.h"
 #include "core/estimator.h"
 #include "core/ql_params_gen.h"
@@ -38,6 +45,9 @@ void setup() {
     ql_est_init(&est, EST_TAU_S);
     t_prev = micros();
     ql_fw_init(&fw, &kParams, QL_PROTOCOL, t_prev, 10.0f, 1.0f, XBEE_BAUD, 3.0f);
+    /* last: mpu_init() takes ~200 ms of delays; until here the ESCs sit at pulse_off, so a
+     * hang in setup() cannot fly away. (.init3 disabled a watchdog left on by a WDT reset.) */
+    wdt_start();
 }
 
 void loop() {
@@ -72,6 +82,9 @@ void loop() {
     }
     /* after the ESC write: quantise and frame what was captured (10 Hz, ~15k cycles) */
     if (send) uart_write(tx, ql_fw_outgoing_encode(&fw, tx));
+    /* the iteration completed (ESCs written, telemetry out): only here, never in sched_poll's
+     * wait, so a loop that stops completing iterations is reset after 64 ms */
+    wdt_kick();
     if (!imu_ok) return;
 
     QlStatus st;
