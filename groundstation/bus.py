@@ -49,6 +49,20 @@ class ScheduleView:
 
 
 @dataclass(frozen=True)
+class TruthCheck:
+    """Replay only: the station's estimate against the emulator's truth (`replay_truth`)."""
+
+    position_error_m: float | None  # |p_est − p_true| at the newest estimate [m]
+    velocity_error_m_s: float | None  # |v_est − v_true| at it [m/s]
+    lag_s: float | None  # delay of p_est behind p_true over the window (None: no motion) [s]
+    window_s: float  # the window the lag and RMS are taken over [s]
+    rms_position_m: float | None = None  # RMS of p_est − p_true(t − lag) over it [m]
+    rms_velocity_m_s: float | None = None  # RMS of v_est − v_true(t − its lag) [m/s]
+    velocity_lag_s: float | None = None  # delay of v_est behind v_true [s]
+    clock_offset_s: float = 0.0  # added to the emulator log's times to meet the station's [s]
+
+
+@dataclass(frozen=True)
 class VehicleView:
     """Everything the operator sees of one vehicle."""
 
@@ -79,6 +93,7 @@ class VehicleView:
     #   (the landing ramp, the docking aim: differs from position_sp outside goto/hold)
     setpoints_sent: bool = True  # False while the link is down or motion capture is stale
     schedule: ScheduleView | None = None  # its gain schedule, while one runs
+    truth_check: TruthCheck | None = None  # replay with an emulator log: estimate vs truth
 
 
 @dataclass(frozen=True)

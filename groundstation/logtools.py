@@ -1,5 +1,8 @@
 """CLI plumbing for the log commands: `log info`, `log recover`, `plot`, `replay`.
 
+`log info GS.mcap --truth EMU.mcap` also prints, per vehicle, how the station's estimates
+compare with the emulator's truth over the whole run (`replay_truth`: lag and RMS errors).
+
 Thin: argument handling and printing; the work is in `mcaplog.recover`, `plots` and `replay`.
 Every command that reads a log first passes it through `usable_log`, so a log whose writer
 died (no footer) is recovered on the fly into a temporary file, and the user is told.
@@ -52,11 +55,54 @@ def cmd_info(args: argparse.Namespace) -> int:
     if not path.is_file():
         print(f"groundstation: no such log file: {path}", file=sys.stderr)
         return 2
+    truth = getattr(args, "truth", None)
+    if truth is not None and not Path(truth).is_file():
+        print(f"groundstation: no such log file: {truth}", file=sys.stderr)
+        return 2
     if is_complete(path):
-        return _cmd_log_info(args)
-    print(f"file:      {path}  (incomplete: shown from its recovered chunks)")
-    (usable,) = open_logs([str(path)])
-    return _cmd_log_info(argparse.Namespace(**{**vars(args), "log": str(usable)}))
+        rc = _cmd_log_info(args)
+        usable = path
+    else:
+        print(f"file:      {path}  (incomplete: shown from its recovered chunks)")
+        (usable,) = open_logs([str(path)])
+        rc = _cmd_log_info(argparse.Namespace(**{**vars(args), "log": str(usable)}))
+    if rc == 0 and truth is not None:
+        for line in truth_lines([usable, *open_logs([truth])]):
+            print(line)
+    return rc
+
+
+def truth_lines(paths: list[Path]) -> list[str]:
+    """Per vehicle: the station's estimates against the truth over the whole run."""
+    from groundstation.mcaplog import LoggedMessage, read_messages, summary
+    from groundstation.replay import truth_tracks
+
+    streams = ("/truth/state", "/station", "/mocap/pose")
+    msgs: list[LoggedMessage] = []
+    for path in paths:
+        topics = [t for t in summary(path).channels if t.endswith(streams)]
+        msgs.extend(read_messages(path, topics))
+    vehicles = sorted({m.topic.split("/")[1] for m in msgs})
+    tracks = truth_tracks(msgs, vehicles)
+    if not tracks:
+        return ["estimate vs truth: no vehicle has both truth/state and station records"]
+    out = ["estimate vs truth (whole run; truth clock shifted to the station's):"]
+    for name, tr in sorted(tracks.items()):
+        n = tr.whole_run()
+        p, v = n.position, n.velocity
+        lag_p = "-" if p.lag_s is None else f"{p.lag_s * 1e3:.1f} ms"
+        lag_v = "-" if v.lag_s is None else f"{v.lag_s * 1e3:.1f} ms"
+        out.append(
+            f"  {name}: position lag {lag_p}, RMS {p.rms * 1e3:.2f} mm "
+            f"(at lag 0: {p.rms_at_zero * 1e3:.2f} mm){_why(p.why)}; velocity lag {lag_v}, "
+            f"RMS {v.rms:.4f} m/s (at 0: {v.rms_at_zero:.4f} m/s){_why(v.why)}; "
+            f"clock offset {tr.clock_offset_s:+.4f} s, {p.samples} estimates"
+        )
+    return out
+
+
+def _why(why: str) -> str:
+    return f" [{why}]" if why else ""
 
 
 def register(sub: Any, log_sub: Any) -> None:
@@ -82,6 +128,12 @@ def register(sub: Any, log_sub: Any) -> None:
     rp.set_defaults(func=cmd_replay)
     info = log_sub.choices.get("info")
     if info is not None:
+        info.add_argument(
+            "--truth",
+            default=None,
+            metavar="EMU.mcap",
+            help="the emulator's log of the same run: print the estimate's lag and RMS error",
+        )
         info.set_defaults(func=cmd_info)
 
 

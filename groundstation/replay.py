@@ -6,11 +6,16 @@ emulator's) onto one time axis and folds them into per-vehicle state; `state_at(
 replay clock (play/pause, speed 0.1×–50×, seek, jump to the next event) read from an injected
 wall clock; `poll()` returns the Snapshot at the replay time and the events passed since the
 last poll. UI requests are refused (a replay cannot fly anything), politely.
+
+With an emulator log (truth) beside a station log (estimates), each vehicle's view also carries
+a `TruthCheck`: the station's estimate against the truth and its lag (`replay_truth`). The
+arrays are built once when the Timeline loads; a snapshot then costs O(window).
 """
 
 from __future__ import annotations
 
 import bisect
+import math
 import re
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -25,12 +30,14 @@ from groundstation.bus import (
     RuntimeClient,
     ScheduleView,
     Snapshot,
+    TruthCheck,
     UiRequest,
     VehicleView,
 )
 from groundstation.control.pd import PDGains
 from groundstation.control.schedule import GainSchedule, Stage
 from groundstation.mcaplog import EVENTS_TOPIC, LoggedMessage, read_messages
+from groundstation.replay_truth import WINDOW_S, Series, Tracks, clock_offset
 from groundstation.scenarios.catalogue import SCHEDULES
 from groundstation.scenarios.runner import view_of
 
@@ -66,7 +73,10 @@ def _fold(v: dict[str, Any], stream: str, d: dict[str, Any]) -> None:
             v["gains"] = d["gains"]
         v["position_sp"] = _xyz(d["position_setpoint"])
         v["yaw_sp"] = float(d.get("yaw_setpoint") or 0.0)
-        v["velocity"] = v.get("velocity") or _xyz(d["velocity_estimate"])
+        v["position_estimate"] = _xyz(d["position_estimate"])
+        v["velocity_estimate"] = _xyz(d["velocity_estimate"])
+        if "truth" not in v:  # the truth's velocity when there is one, else the estimate
+            v["velocity"] = v["velocity_estimate"]
     elif stream == "setpoint":
         v["attitude_cmd"] = (float(d["roll"]), float(d["pitch"]), float(d["yaw"]))
         v["thrust_cmd_us"] = float(d["thrust_us"])
@@ -118,7 +128,80 @@ def _schedule(v: dict[str, Any], t_log: float | None) -> ScheduleView | None:
     return view_of(schedule, schedule.index(stage), in_stage, gains)
 
 
-def _view(name: str, v: dict[str, Any], t_log: float | None = None) -> VehicleView:
+def _stamp(d: dict[str, Any], t_log: float) -> float:
+    """A mocap pose's capture time on the station's clock (its header), else its log time."""
+    ts = d.get("timestamp")
+    if isinstance(ts, dict) and "sec" in ts:
+        return float(ts["sec"]) + float(ts.get("nsec", 0)) * 1e-9
+    return t_log
+
+
+def truth_tracks(messages: Iterable[LoggedMessage], vehicles: Sequence[str]) -> dict[str, Tracks]:
+    """Per vehicle with both truth (`truth/state`) and estimates (`station`): the series, the
+    truth moved onto the station's clock by the offset that makes it meet what the station
+    received (`mocap/pose`; 0 without one, or when the vehicle never moved)."""
+    cols: dict[tuple[str, str], list[tuple[float, tuple[float, ...]]]] = {}
+    row: tuple[float, ...]
+    wanted = {"truth/state", "station", "mocap/pose"}
+    for m in messages:
+        parts = m.topic.split("/", 2)
+        if len(parts) != 3 or parts[2] not in wanted or parts[1] not in vehicles:
+            continue
+        t, d = m.log_time_ns / 1e9, m.data
+        if parts[2] == "truth/state":
+            row = _xyz(d["position"]) + _xyz(d["velocity"])
+        elif parts[2] == "station":
+            row = _xyz(d["position_estimate"]) + _xyz(d["velocity_estimate"])
+        else:
+            t, row = _stamp(d, t), _xyz(d["pose"]["position"])
+        cols.setdefault((parts[1], parts[2]), []).append((t, row))
+    out: dict[str, Tracks] = {}
+    for name in vehicles:
+        truth, est = cols.get((name, "truth/state")), cols.get((name, "station"))
+        if not truth or not est:
+            continue
+        tt = [r[0] for r in truth]
+        tp = Series.of(tt, [r[1][:3] for r in truth])
+        tv = Series.of(tt, [r[1][3:] for r in truth])
+        te = [r[0] for r in est]
+        rx = cols.get((name, "mocap/pose"))
+        offset = None
+        if rx:
+            offset = clock_offset(tp, Series.of([r[0] for r in rx], [r[1] for r in rx]))
+        d_s = offset or 0.0
+        out[name] = Tracks(
+            tp.shifted(d_s),
+            tv.shifted(d_s),
+            Series.of(te, [r[1][:3] for r in est]),
+            Series.of(te, [r[1][3:] for r in est]),
+            d_s,
+        )
+    return out
+
+
+def _finite(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+def truth_check(tracks: Tracks, t: float, window_s: float = WINDOW_S) -> TruthCheck:
+    """The snapshot's TruthCheck at log time t (station clock)."""
+    n = tracks.numbers(t, window_s)
+    p, v = n.position, n.velocity
+    return TruthCheck(
+        position_error_m=n.position_error_m,
+        velocity_error_m_s=n.velocity_error_m_s,
+        lag_s=p.lag_s,
+        window_s=window_s,
+        rms_position_m=_finite(p.rms),
+        rms_velocity_m_s=_finite(v.rms),
+        velocity_lag_s=v.lag_s,
+        clock_offset_s=tracks.clock_offset_s,
+    )
+
+
+def _view(
+    name: str, v: dict[str, Any], t_log: float | None = None, check: TruthCheck | None = None
+) -> VehicleView:
     ln = v.get("link", {})
     link = LinkView(
         url=str(ln.get("url", "replay")),
@@ -156,6 +239,7 @@ def _view(name: str, v: dict[str, Any], t_log: float | None = None) -> VehicleVi
         thrust_cmd_us=v.get("thrust_cmd_us"),
         saturated=bool(v.get("saturated", False)),
         schedule=_schedule(v, t_log),
+        truth_check=check,
     )
 
 
@@ -174,6 +258,8 @@ class Timeline:
             - {"runtime", "scenario"}
         )
         self._cache: tuple[int, dict[str, dict[str, Any]]] = (0, {})
+        self.tracks = truth_tracks(self.messages, self.vehicles)  # estimate vs truth, if both
+        self._checks: tuple[float, dict[str, TruthCheck]] = (float("nan"), {})
 
     @classmethod
     def from_files(cls, paths: Sequence[str | Path]) -> Timeline:
@@ -204,9 +290,18 @@ class Timeline:
         self._cache = (k, state)
         return state
 
+    def truth_checks(self, t: float) -> dict[str, TruthCheck]:
+        """Each vehicle's TruthCheck at log time t (the last answer kept: a paused replay)."""
+        t_done, checks = self._checks
+        if t != t_done:
+            checks = {n: truth_check(tr, t) for n, tr in self.tracks.items()}
+            self._checks = (t, checks)
+        return checks
+
     def snapshot(self, t: float) -> Snapshot:
         state = self._state(t)
-        views = tuple(_view(n, state.get(n, {}), t) for n in self.vehicles)
+        checks = self.truth_checks(t)
+        views = tuple(_view(n, state.get(n, {}), t, checks.get(n)) for n in self.vehicles)
         return Snapshot(t=t - self.t0, vehicles=views, hl_rate_hz=20.0, log_path=self.name)
 
     def events_between(self, t_a: float, t_b: float) -> list[EventRecord]:
@@ -283,4 +378,4 @@ class ReplayClient(RuntimeClient):
         pass
 
 
-__all__ = ["SPEED_MAX", "SPEED_MIN", "ReplayClient", "Timeline"]
+__all__ = ["SPEED_MAX", "SPEED_MIN", "ReplayClient", "Timeline", "truth_check", "truth_tracks"]

@@ -17,7 +17,7 @@ from textual.css.query import NoMatches
 from textual.reactive import reactive
 from textual.widgets import Static
 
-from groundstation.bus import LinkView, VehicleView
+from groundstation.bus import LinkView, TruthCheck, VehicleView
 from groundstation.tui.widgets.fmt import DASH, bar, deg, kv, load_style, ms, num, pulse_bars
 
 LINK_STATE_STYLE = {
@@ -147,6 +147,9 @@ def flight_text(v: VehicleView) -> Text:
         t.append(_row((err[0], err[1], err[2]), _yaw_err(v)), "bold" if en > 0.1 else "green")
         t.append(f"  |e| {en:.2f} m", "dim")
     t.append("\n")
+    if v.truth_check is not None:  # replay beside an emulator log
+        t.append_text(truth_text(v.truth_check))
+        t.append("\n")
     t.append_text(kv("  attitude°", "   roll   pitch    yaw   (IMU frame)"))
     t.append("\n")
     t.append("  commanded", "dim")
@@ -168,6 +171,22 @@ def flight_text(v: VehicleView) -> Text:
         hot = any(p > 1000.0 for p in v.pulses_us)
         t.append("".join(f"{p:6.0f}" for p in v.pulses_us), "bold" if hot else "dim")
         t.append("  " + pulse_bars(v.pulses_us), "cyan")
+    return t
+
+
+def truth_text(c: TruthCheck) -> Text:
+    """`  est−truth   1.2 mm 0.008 m/s  lag p 1.4 v 12.5 ms`: the station's estimate against
+    the emulator's truth at the newest estimate, and the lags of its position and velocity
+    over the last `c.window_s` (a dash: the vehicle did not move enough to tell)."""
+    t = Text("  est−truth", "dim")
+    pos_mm = None if c.position_error_m is None else c.position_error_m * 1e3
+    t.append(f"{num(pos_mm, 6, 1)} mm", "bold")
+    t.append(f"{num(c.velocity_error_m_s, 6, 3)} m/s", "bold")
+    t.append("  lag p ", "dim")
+    t.append(ms(c.lag_s, 1, 1), "bold" if c.lag_s is not None else "dim")
+    t.append(" v ", "dim")
+    t.append(ms(c.velocity_lag_s, 1, 1), "bold" if c.velocity_lag_s is not None else "dim")
+    t.append(" ms", "dim")
     return t
 
 
