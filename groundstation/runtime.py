@@ -17,7 +17,8 @@ never disturbs it:
 Timing: `select.select` has microsecond timeouts (epoll's are milliseconds). Input is handled
 until a guard before a tick (`INPUT_GUARD_S`, or 1.5 × the longest recent handling); then
 the loop only sleeps (and spins the last `SPIN_S`), and the tick takes what arrived meanwhile
-first, so handling input does not delay the tick. The process runs in a session of its own
+first, so handling input does not delay the tick; only a kill (`is_urgent`) is handled in the
+guard too, at once, with what the UI sent before it. The process runs in a session of its own
 (its own autogroup: the drawing UI does not share its CPU share). `LoopTrace` blames each
 late tick on a cause (`RunSummary.trace`). The log file's
 chunk flush (zstd, ~1 s of data) is triggered only right after a tick, never just before
@@ -50,6 +51,7 @@ from groundstation.mocap.udp import UdpMocapSource, open_mocap
 from groundstation.runtime_core import StationCore, VehicleLink, ns
 from groundstation.runtime_loop import RT_PRIORITY, LoopTrace, apply_scheduling
 from groundstation.runtime_proc import Outbox, RunSummary, RuntimeProcess
+from groundstation.runtime_requests import is_urgent
 from groundstation.runtime_stats import PeriodStats
 from groundstation.scenarios.pair import PairConfig
 
@@ -121,6 +123,7 @@ class Runtime:
         self._shutdown_t: float | None = None
         self.scheduling = "normal"
         self.trace = LoopTrace()
+        self._inbox: list[UiRequest] = []  # received from the UI, not yet handled
 
     def now(self) -> float:
         return time.monotonic() - self._t0
@@ -157,17 +160,43 @@ class Runtime:
             if ev is not None:
                 self.core.on_link(t, name, ev.state, ev.detail, link.reconnects)
 
-    def _requests(self, t: float) -> None:
+    def _receive(self, t: float) -> None:
+        """Move what the UI sent into the inbox (in order)."""
         assert self.conn is not None
         try:
             while self.conn.poll():
-                req: UiRequest = self.conn.recv()
-                if isinstance(req, Shutdown):
-                    self._begin_shutdown(t)
-                self.core.handle(t, req)
+                self._inbox.append(self.conn.recv())
         except (EOFError, OSError):
             self._begin_shutdown(t)
             self.stop("the UI closed the pipe")
+
+    def _handle_inbox(self, t: float) -> None:
+        inbox, self._inbox = self._inbox, []
+        for req in inbox:
+            if isinstance(req, Shutdown):
+                self._begin_shutdown(t)
+            self.core.handle(t, req)
+
+    def _guard_sleep(self, seconds: float) -> None:
+        """Sleep through the guard before a tick. Requests arriving now wait for the tick
+        (which takes them first), except a kill: it, and what the UI sent before it, is
+        handled and written at once, so a kill never waits for the tick."""
+        if self.conn is None:
+            select.select([], [], [], seconds)
+            return
+        end = time.monotonic() + seconds
+        while not self._stop and (left := end - time.monotonic()) > 0.0:
+            try:
+                ready, _, _ = select.select([self.conn], [], [], left)
+            except (InterruptedError, OSError, ValueError):
+                ready = []
+            if not ready:
+                return
+            t = self.now()
+            self._receive(t)
+            if any(is_urgent(r) for r in self._inbox):
+                self._handle_inbox(t)
+                self._write_links(t)
 
     def _begin_shutdown(self, t: float) -> None:
         if self._shutdown_t is None:
@@ -209,7 +238,7 @@ class Runtime:
         except (InterruptedError, OSError, ValueError):
             ready = []
         self.trace.waited(called, timeout, time.monotonic(), bool(ready))
-        if not ready and not polled:
+        if not ready and not polled and not self._inbox:
             return False
         t = self.now()
         fds = {r if isinstance(r, int) else r.fileno() for r in ready}
@@ -217,7 +246,8 @@ class Runtime:
             for name, frame in self.mocap.poll(t):
                 self.core.on_mocap(t, name, frame)
         if self.conn is not None and self.conn.fileno() in fds:
-            self._requests(t)
+            self._receive(t)
+        self._handle_inbox(t)  # with what the guard received and kept for the tick
         self._read_links(t, fds if not polled else None)
         self._write_links(t)  # kill and other commands go out at once
         self.trace.handled_input(time.monotonic())
@@ -242,7 +272,7 @@ class Runtime:
             if until_guard > 0.0:
                 self._handle_input(until_guard)
                 continue
-            select.select([], [], [], remaining)  # the guard: a plain sleep
+            self._guard_sleep(remaining)  # the guard: a sleep (a kill is still handled at once)
             trace.waited(now, remaining, time.monotonic(), False)
 
     # ----------------------------------------------------------------- the loop

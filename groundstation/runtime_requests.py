@@ -40,6 +40,12 @@ from groundstation.validation import ValidationError, validate_target
 ACTIONS = ("arm", "disarm", "hold", "land", "kill", "idle", "calibrate")
 
 
+def is_urgent(req: UiRequest) -> bool:
+    """A request the loop handles the moment it arrives, even in the guard before a tick: the
+    emergency kill (of one vehicle or of all). Everything else waits for the tick."""
+    return isinstance(req, VehicleAction) and req.action == "kill"
+
+
 class OperatorRequests:
     """Request handling; `StationCore` provides the state declared here and `event`."""
 
