@@ -249,6 +249,7 @@ def serve(opts: ServeOptions) -> int:
     cpu: list[float] = []  # [s] per tick: the loop thread's CPU time in it
     overruns = 0
     t_wall0 = time.monotonic()
+    log.writer.clock_origin(t_wall0)  # world time 0 (the ground station's log has its own)
     tick_start = t_wall0
     cpu_start = time.thread_time()
     k = 0

@@ -19,7 +19,7 @@ import math
 import re
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +37,7 @@ from groundstation.bus import (
 from groundstation.control.pd import PDGains
 from groundstation.control.schedule import GainSchedule, Stage
 from groundstation.mcaplog import EVENTS_TOPIC, LoggedMessage, read_messages
+from groundstation.mcaplog.clock import read_clock
 from groundstation.replay_truth import WINDOW_S, Series, Tracks, clock_offset
 from groundstation.scenarios.catalogue import SCHEDULES
 from groundstation.scenarios.runner import view_of
@@ -136,10 +137,14 @@ def _stamp(d: dict[str, Any], t_log: float) -> float:
     return t_log
 
 
-def truth_tracks(messages: Iterable[LoggedMessage], vehicles: Sequence[str]) -> dict[str, Tracks]:
-    """Per vehicle with both truth (`truth/state`) and estimates (`station`): the series, the
-    truth moved onto the station's clock by the offset that makes it meet what the station
-    received (`mocap/pose`; 0 without one, or when the vehicle never moved)."""
+def truth_tracks(
+    messages: Iterable[LoggedMessage], vehicles: Sequence[str], estimate_offset: bool = True
+) -> dict[str, Tracks]:
+    """Per vehicle with both truth (`truth/state`) and estimates (`station`): the series, and
+    with ``estimate_offset`` (logs without a clock origin) the truth moved onto the station's
+    clock by the offset that makes it meet what the station received (`mocap/pose`; 0 without
+    one, or when the vehicle never moved). With the clocks aligned by the logs themselves the
+    lag then includes the transport delay from the emulator to the station."""
     cols: dict[tuple[str, str], list[tuple[float, tuple[float, ...]]]] = {}
     row: tuple[float, ...]
     wanted = {"truth/state", "station", "mocap/pose"}
@@ -166,7 +171,7 @@ def truth_tracks(messages: Iterable[LoggedMessage], vehicles: Sequence[str]) -> 
         te = [r[0] for r in est]
         rx = cols.get((name, "mocap/pose"))
         offset = None
-        if rx:
+        if rx and estimate_offset:
             offset = clock_offset(tp, Series.of([r[0] for r in rx], [r[1] for r in rx]))
         d_s = offset or 0.0
         out[name] = Tracks(
@@ -246,7 +251,9 @@ def _view(
 class Timeline:
     """Messages of several logs merged by log time; state at any time by folding."""
 
-    def __init__(self, messages: Iterable[LoggedMessage], name: str = "replay") -> None:
+    def __init__(
+        self, messages: Iterable[LoggedMessage], name: str = "replay", clocks_aligned: bool = False
+    ) -> None:
         self.messages = sorted(messages, key=lambda m: m.log_time_ns)
         self.times = [m.log_time_ns / 1e9 for m in self.messages]
         self.name = name
@@ -258,15 +265,26 @@ class Timeline:
             - {"runtime", "scenario"}
         )
         self._cache: tuple[int, dict[str, dict[str, Any]]] = (0, {})
-        self.tracks = truth_tracks(self.messages, self.vehicles)  # estimate vs truth, if both
+        # estimate vs truth, if both (the clocks' offset estimated unless the logs gave it)
+        self.tracks = truth_tracks(self.messages, self.vehicles, not clocks_aligned)
         self._checks: tuple[float, dict[str, TruthCheck]] = (float("nan"), {})
 
     @classmethod
     def from_files(cls, paths: Sequence[str | Path]) -> Timeline:
+        """The logs merged on one clock: each one that records its clock's origin
+        (`mcaplog.clock`: the runtime's and `firmware-emu serve`'s do) is moved onto the first
+        such log's clock; others (lockstep, older logs) are merged as they are."""
         msgs: list[LoggedMessage] = []
-        for p in paths:
-            msgs.extend(read_messages(p))
-        return cls(msgs, ", ".join(Path(p).name for p in paths))
+        origins = [read_clock(p) for p in paths]
+        ref = next((o for o in origins if o is not None), None)
+        for p, origin in zip(paths, origins, strict=True):
+            shift = 0 if origin is None or ref is None else origin.shift_ns(ref)
+            got = read_messages(p)
+            if shift:
+                got = [replace(m, log_time_ns=m.log_time_ns + shift) for m in got]
+            msgs.extend(got)
+        aligned = sum(o is not None for o in origins) >= 2
+        return cls(msgs, ", ".join(Path(p).name for p in paths), clocks_aligned=aligned)
 
     def _state(self, t: float) -> dict[str, dict[str, Any]]:
         k = bisect.bisect_right(self.times, t)

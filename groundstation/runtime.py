@@ -283,6 +283,7 @@ class Runtime:
         if os.getsid(0) == os.getpid():
             self.scheduling += ", own session"
         self._t0 = time.monotonic()
+        self.writer.clock_origin(self._t0)  # so that replay can merge the emulator's log
         self._service_links(0.0)
         self.core.event(0.0, "info", f"runtime: {s.rate_hz:g} Hz, scheduling {self.scheduling}")
         self._publish()

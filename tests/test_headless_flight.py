@@ -11,8 +11,10 @@ import pytest
 
 from groundstation.cli import main
 from groundstation.mcaplog import read_messages, summary
+from groundstation.mcaplog.clock import read_clock
 from groundstation.protocol.messages import Command, CommandKind, Telemetry
 from groundstation.protocol.parser import ground_decoder, vehicle_decoder
+from groundstation.replay import Timeline, truth_check
 
 SCRIPT = """
 wait ready * timeout=40
@@ -107,3 +109,28 @@ def test_two_vehicles_fly_point_to_point_refuse_bad_set_points_and_kill_at_once(
         last = _messages(emu_log, f"/{v}/truth/state")[-1][1]
         assert last["position"]["z"] < 0.05, (v, last["position"])
         assert _messages(emu_log, f"/{v}/motors")[-1][1]["pulses_us"] == [1000.0] * 4
+    # -- the two logs on one clock: each recorded its origin, replay merges them aligned ---
+    origins = [read_clock(p) for p in (log, emu_log)]
+    assert all(o is not None for o in origins)
+    timeline = Timeline.from_files([emu_log, log])
+    kill_tx = next(
+        m.log_time_ns / 1e9
+        for m in timeline.messages
+        if m.topic == "/quad2/serial/tx"
+        and any(isinstance(c, Command) and c.kind is CommandKind.KILL
+                for c in vehicle_decoder().feed(bytes.fromhex(m.data["hex"])))
+    )  # fmt: skip
+    motors_off = next(
+        m.log_time_ns / 1e9
+        for m in timeline.messages
+        if m.topic == "/quad2/motors"
+        and m.log_time_ns / 1e9 > kill_tx - 1.0
+        and max(m.data["pulses_us"]) <= 1000.0
+    )
+    # cause before effect, by the link's and one 200 Hz step's delay (unaligned: ~0.5 s off)
+    assert 0.0 < motors_off - kill_tx < 0.1, motors_off - kill_tx
+    for v in ("quad1", "quad2"):
+        whole = timeline.t_end - timeline.t0
+        check = truth_check(timeline.tracks[v], timeline.t_end, window_s=whole)
+        assert check.clock_offset_s == 0.0  # given by the logs, not estimated
+        assert check.lag_s is not None and 0.0 <= check.lag_s < 0.02, check

@@ -35,6 +35,7 @@ import numpy as np
 from mcap.writer import CompressionType, Writer
 
 from groundstation.mcaplog import fastjson
+from groundstation.mcaplog.clock import CLOCK_METADATA, ClockOrigin
 from groundstation.mcaplog.payloads import log_message
 from groundstation.mcaplog.records import McapRecordWriter
 from groundstation.mcaplog.schemas import (
@@ -178,6 +179,13 @@ class LogWriter:
         self._add_message(cid, t, data, t if publish_time_ns is None else int(publish_time_ns), seq)
         if self._clock() - self._last_flush >= self._flush_interval_s:  # = maybe_flush()
             self.flush()
+
+    def clock_origin(self, monotonic_s: float) -> ClockOrigin:
+        """Record that this log's t = 0 is ``time.monotonic()`` = ``monotonic_s`` (see
+        `mcaplog.clock`: how logs of different processes are merged)."""
+        origin = ClockOrigin.now_for(monotonic_s)
+        self._writer.add_metadata(CLOCK_METADATA, origin.metadata())
+        return origin
 
     def event(
         self,
