@@ -74,19 +74,19 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 def truth_lines(paths: list[Path]) -> list[str]:
     """Per vehicle: the station's estimates against the truth over the whole run."""
-    from groundstation.mcaplog import LoggedMessage, read_messages, summary
-    from groundstation.replay import truth_tracks
+    from groundstation.mcaplog import summary
+    from groundstation.replay import merged_messages, truth_tracks
 
     streams = ("/truth/state", "/station", "/mocap/pose")
-    msgs: list[LoggedMessage] = []
-    for path in paths:
-        topics = [t for t in summary(path).channels if t.endswith(streams)]
-        msgs.extend(read_messages(path, topics))
+    msgs, aligned = merged_messages(
+        paths, lambda path: [t for t in summary(path).channels if t.endswith(streams)]
+    )
     vehicles = sorted({m.topic.split("/")[1] for m in msgs})
-    tracks = truth_tracks(msgs, vehicles)
+    tracks = truth_tracks(msgs, vehicles, estimate_offset=not aligned)
     if not tracks:
         return ["estimate vs truth: no vehicle has both truth/state and station records"]
-    out = ["estimate vs truth (whole run; truth clock shifted to the station's):"]
+    how = "the logs' clocks" if aligned else "truth clock shifted to the station's"
+    out = [f"estimate vs truth (whole run; {how}):"]
     for name, tr in sorted(tracks.items()):
         n = tr.whole_run()
         p, v = n.position, n.velocity

@@ -137,6 +137,25 @@ def _stamp(d: dict[str, Any], t_log: float) -> float:
     return t_log
 
 
+def merged_messages(
+    paths: Sequence[str | Path], topics: Callable[[Path], Sequence[str] | None] | None = None
+) -> tuple[list[LoggedMessage], bool]:
+    """The messages of several logs on one clock, and whether their clocks were aligned: each
+    log that records its clock's origin (`mcaplog.clock`: the runtime's and `firmware-emu
+    serve`'s do) is moved onto the first such log's clock; others (lockstep, older logs) are
+    taken as they are. ``topics(path)``: which topics to read of each (None: all)."""
+    msgs: list[LoggedMessage] = []
+    origins = [read_clock(p) for p in paths]
+    ref = next((o for o in origins if o is not None), None)
+    for p, origin in zip(paths, origins, strict=True):
+        shift = 0 if origin is None or ref is None else origin.shift_ns(ref)
+        got = read_messages(p, None if topics is None else topics(Path(p)))
+        if shift:
+            got = [replace(m, log_time_ns=m.log_time_ns + shift) for m in got]
+        msgs.extend(got)
+    return msgs, sum(o is not None for o in origins) >= 2
+
+
 def truth_tracks(
     messages: Iterable[LoggedMessage], vehicles: Sequence[str], estimate_offset: bool = True
 ) -> dict[str, Tracks]:
@@ -271,19 +290,8 @@ class Timeline:
 
     @classmethod
     def from_files(cls, paths: Sequence[str | Path]) -> Timeline:
-        """The logs merged on one clock: each one that records its clock's origin
-        (`mcaplog.clock`: the runtime's and `firmware-emu serve`'s do) is moved onto the first
-        such log's clock; others (lockstep, older logs) are merged as they are."""
-        msgs: list[LoggedMessage] = []
-        origins = [read_clock(p) for p in paths]
-        ref = next((o for o in origins if o is not None), None)
-        for p, origin in zip(paths, origins, strict=True):
-            shift = 0 if origin is None or ref is None else origin.shift_ns(ref)
-            got = read_messages(p)
-            if shift:
-                got = [replace(m, log_time_ns=m.log_time_ns + shift) for m in got]
-            msgs.extend(got)
-        aligned = sum(o is not None for o in origins) >= 2
+        """The logs merged on one clock (`merged_messages`)."""
+        msgs, aligned = merged_messages(paths)
         return cls(msgs, ", ".join(Path(p).name for p in paths), clocks_aligned=aligned)
 
     def _state(self, t: float) -> dict[str, dict[str, Any]]:
@@ -396,4 +404,12 @@ class ReplayClient(RuntimeClient):
         pass
 
 
-__all__ = ["SPEED_MAX", "SPEED_MIN", "ReplayClient", "Timeline", "truth_check", "truth_tracks"]
+__all__ = [
+    "SPEED_MAX",
+    "SPEED_MIN",
+    "ReplayClient",
+    "Timeline",
+    "merged_messages",
+    "truth_check",
+    "truth_tracks",
+]
