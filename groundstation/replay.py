@@ -1,7 +1,7 @@
 """Replay MCAP logs in the TUI: a `RuntimeClient` whose Snapshots come from logs, not links.
 
 `Timeline` (pure) merges the messages of several files (the ground station's and the
-emulator's) onto one time axis and folds them into per-vehicle state; `state_at(t)` gives the
+emulator's) onto one time axis and folds them into per-vehicle state; `snapshot(t)` gives the
 `Snapshot` the runtime would have shown at log time t. `ReplayClient` is the thin shell: a
 replay clock (play/pause, speed 0.1×–50×, seek, jump to the next event) read from an injected
 wall clock; `poll()` returns the Snapshot at the replay time and the events passed since the
@@ -10,131 +10,41 @@ last poll. UI requests are refused (a replay cannot fly anything), politely.
 With an emulator log (truth) beside a station log (estimates), each vehicle's view also carries
 a `TruthCheck`: the station's estimate against the truth and its lag (`replay_truth`). The
 arrays are built once when the Timeline loads; a snapshot then costs O(window).
+
+Split by concept: this file is the `Timeline`, the `ReplayClient` and `merged_messages` (the
+logs read and put on one clock); folding one message into a vehicle's view fields, and those
+fields into a `VehicleView`, is `replay_fold`; the logged truth and estimates gathered into
+tracks and a snapshot's `TruthCheck` are `replay_tracks` (pure, like `replay_truth`).
+`truth_tracks` and `truth_check` are importable from here.
 """
 
 from __future__ import annotations
 
 import bisect
-import math
 import re
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from groundstation.bus import (
     EventRecord,
-    LinkView,
     RequestResult,
     RuntimeClient,
-    ScheduleView,
     Snapshot,
     TruthCheck,
     UiRequest,
-    VehicleView,
 )
-from groundstation.control.pd import PDGains
-from groundstation.control.schedule import GainSchedule, Stage
 from groundstation.mcaplog import EVENTS_TOPIC, LoggedMessage, read_messages
 from groundstation.mcaplog.clock import read_clock
-from groundstation.replay_truth import WINDOW_S, Series, Tracks, clock_offset
-from groundstation.scenarios.catalogue import SCHEDULES
-from groundstation.scenarios.runner import view_of
+from groundstation.replay_fold import fold, vehicle_view
+from groundstation.replay_tracks import truth_check, truth_tracks
 
 SPEED_MIN, SPEED_MAX = 0.1, 50.0
 _LEVELS = {0: "info", 1: "info", 2: "info", 3: "warning", 4: "error", 5: "error"}
 # the lockstep emulator has no /station topic: the station's mode comes from its events
 _MODE_EVENT = re.compile(r"^(\S+): mode (\S+) -> (\S+)")
-
-
-def _xyz(d: Any) -> tuple[float, float, float]:
-    return (float(d["x"]), float(d["y"]), float(d["z"]))
-
-
-@dataclass
-class _Vehicle:
-    fields: dict[str, Any] = field(default_factory=dict)
-
-
-def _fold(v: dict[str, Any], stream: str, d: dict[str, Any]) -> None:
-    """Update one vehicle's view fields with one message of `stream`."""
-    if stream == "truth/state":
-        v["position"], v["velocity"] = _xyz(d["position"]), _xyz(d["velocity"])
-        v["yaw"] = float(d["euler"]["yaw"])
-    elif stream == "mocap/pose" and "truth" not in v:
-        p = d["pose"]["position"]
-        v["position"] = (float(p["x"]), float(p["y"]), float(p["z"]))
-    elif stream == "station":
-        v["station_mode"] = str(d["mode"])
-        stage = d.get("gain_stage")
-        if stage != v.get("gain_stage"):
-            v["gain_stage"], v["stage_since"] = stage, v.get("_t")
-        if isinstance(d.get("gains"), dict):
-            v["gains"] = d["gains"]
-        v["position_sp"] = _xyz(d["position_setpoint"])
-        v["yaw_sp"] = float(d.get("yaw_setpoint") or 0.0)
-        v["position_estimate"] = _xyz(d["position_estimate"])
-        v["velocity_estimate"] = _xyz(d["velocity_estimate"])
-        if "truth" not in v:  # the truth's velocity when there is one, else the estimate
-            v["velocity"] = v["velocity_estimate"]
-    elif stream == "setpoint":
-        v["attitude_cmd"] = (float(d["roll"]), float(d["pitch"]), float(d["yaw"]))
-        v["thrust_cmd_us"] = float(d["thrust_us"])
-    elif stream == "hl_command":  # the lockstep log's high-level controller output
-        v["position_sp"] = _xyz(d["position_setpoint"])
-        v["thrust_cmd_n"] = float(d["thrust_n"])
-        v["saturated"] = any(bool(x) for x in (d.get("saturated") or {}).values())
-    elif stream == "autopilot":
-        v["vehicle_mode"] = d.get("mode")
-        v["led_on"] = d.get("led_on")
-        v["calibration_remaining_s"] = d.get("calibration_remaining_s")
-        v["armed"] = d.get("armed")
-        fs = d.get("failsafe_stage")
-        v["failsafe"] = None if fs is None else str(fs)
-        if "attitude" in d:
-            v["attitude_reported"] = tuple(float(x) for x in d["attitude"])
-        if "pulses_us" in d:
-            v["pulses_us"] = tuple(float(x) for x in d["pulses_us"])
-    elif stream == "motors":
-        v["pulses_us"] = tuple(float(x) for x in d["pulses_us"])
-    elif stream == "link":
-        v["link"] = d
-
-
-def _schedule(v: dict[str, Any], t_log: float | None) -> ScheduleView | None:
-    """The gain schedule in force, from the station records (stages from the catalogue)."""
-    stage_path = v.get("gain_stage")
-    if not stage_path or "/" not in stage_path:
-        return None
-    name, stage = stage_path.split("/", 1)
-    catalogued = {s.name: s for s in SCHEDULES}.get(name)
-    default = None
-    if catalogued is not None and stage in [s.name for s in catalogued.stages]:
-        default = catalogued.stages[catalogued.index(stage)].gains
-    g = v.get("gains")
-    if isinstance(g, dict) and "kp" in g and "kd" in g:  # the logged gains, valid when written
-        gains = PDGains(kp=tuple(g["kp"]), kd=tuple(g["kd"]))
-    else:
-        gains = default or PDGains.uniform(0.0, 0.0)
-    schedule = (
-        catalogued
-        if default is not None and catalogued is not None
-        else (
-            GainSchedule(name, (Stage(stage, gains),))  # not in the catalogue
-        )
-    )
-    since = v.get("stage_since")
-    in_stage = 0.0 if t_log is None or since is None else max(0.0, t_log - since)
-    return view_of(schedule, schedule.index(stage), in_stage, gains)
-
-
-def _stamp(d: dict[str, Any], t_log: float) -> float:
-    """A mocap pose's capture time on the station's clock (its header), else its log time."""
-    ts = d.get("timestamp")
-    if isinstance(ts, dict) and "sec" in ts:
-        return float(ts["sec"]) + float(ts.get("nsec", 0)) * 1e-9
-    return t_log
 
 
 def merged_messages(
@@ -154,117 +64,6 @@ def merged_messages(
             got = [replace(m, log_time_ns=m.log_time_ns + shift) for m in got]
         msgs.extend(got)
     return msgs, sum(o is not None for o in origins) >= 2
-
-
-def truth_tracks(
-    messages: Iterable[LoggedMessage], vehicles: Sequence[str], estimate_offset: bool = True
-) -> dict[str, Tracks]:
-    """Per vehicle with both truth (`truth/state`) and estimates (`station`): the series, and
-    with ``estimate_offset`` (logs without a clock origin) the truth moved onto the station's
-    clock by the offset that makes it meet what the station received (`mocap/pose`; 0 without
-    one, or when the vehicle never moved). With the clocks aligned by the logs themselves the
-    lag then includes the transport delay from the emulator to the station."""
-    cols: dict[tuple[str, str], list[tuple[float, tuple[float, ...]]]] = {}
-    row: tuple[float, ...]
-    wanted = {"truth/state", "station", "mocap/pose"}
-    for m in messages:
-        parts = m.topic.split("/", 2)
-        if len(parts) != 3 or parts[2] not in wanted or parts[1] not in vehicles:
-            continue
-        t, d = m.log_time_ns / 1e9, m.data
-        if parts[2] == "truth/state":
-            row = _xyz(d["position"]) + _xyz(d["velocity"])
-        elif parts[2] == "station":
-            row = _xyz(d["position_estimate"]) + _xyz(d["velocity_estimate"])
-        else:
-            t, row = _stamp(d, t), _xyz(d["pose"]["position"])
-        cols.setdefault((parts[1], parts[2]), []).append((t, row))
-    out: dict[str, Tracks] = {}
-    for name in vehicles:
-        truth, est = cols.get((name, "truth/state")), cols.get((name, "station"))
-        if not truth or not est:
-            continue
-        tt = [r[0] for r in truth]
-        tp = Series.of(tt, [r[1][:3] for r in truth])
-        tv = Series.of(tt, [r[1][3:] for r in truth])
-        te = [r[0] for r in est]
-        rx = cols.get((name, "mocap/pose"))
-        offset = None
-        if rx and estimate_offset:
-            offset = clock_offset(tp, Series.of([r[0] for r in rx], [r[1] for r in rx]))
-        d_s = offset or 0.0
-        out[name] = Tracks(
-            tp.shifted(d_s),
-            tv.shifted(d_s),
-            Series.of(te, [r[1][:3] for r in est]),
-            Series.of(te, [r[1][3:] for r in est]),
-            d_s,
-        )
-    return out
-
-
-def _finite(x: float) -> float | None:
-    return x if math.isfinite(x) else None
-
-
-def truth_check(tracks: Tracks, t: float, window_s: float = WINDOW_S) -> TruthCheck:
-    """The snapshot's TruthCheck at log time t (station clock)."""
-    n = tracks.numbers(t, window_s)
-    p, v = n.position, n.velocity
-    return TruthCheck(
-        position_error_m=n.position_error_m,
-        velocity_error_m_s=n.velocity_error_m_s,
-        lag_s=p.lag_s,
-        window_s=window_s,
-        rms_position_m=_finite(p.rms),
-        rms_velocity_m_s=_finite(v.rms),
-        velocity_lag_s=v.lag_s,
-        clock_offset_s=tracks.clock_offset_s,
-    )
-
-
-def _view(
-    name: str, v: dict[str, Any], t_log: float | None = None, check: TruthCheck | None = None
-) -> VehicleView:
-    ln = v.get("link", {})
-    link = LinkView(
-        url=str(ln.get("url", "replay")),
-        state=str(ln.get("state", "connected")),
-        protocol=str(ln.get("protocol", "v2")),
-        rx_frames_per_s=float(ln.get("rx_frames_per_s", 0.0)),
-        tx_frames_per_s=float(ln.get("tx_frames_per_s", 0.0)),
-        bad_frames=int(ln.get("frames_bad", 0)),
-        vehicle_bad_frames=None,
-        latency_p50_s=ln.get("latency_s"),
-        latency_p99_s=ln.get("latency_p99_s"),
-        rx_bytes_per_s=float(ln.get("rx_bytes_per_s", 0.0)),
-        tx_bytes_per_s=float(ln.get("tx_bytes_per_s", 0.0)),
-        budget_bytes_per_s=1920.0,
-    )
-    return VehicleView(
-        name=name,
-        station_mode=str(v.get("station_mode", "idle")),
-        link=link,
-        vehicle_mode=v.get("vehicle_mode"),
-        led_on=v.get("led_on"),
-        calibration_remaining_s=v.get("calibration_remaining_s"),
-        armed=v.get("armed"),
-        failsafe=v.get("failsafe"),
-        attitude_reported=v.get("attitude_reported"),
-        pulses_us=v.get("pulses_us"),
-        telemetry_age_s=None,
-        position=v.get("position"),
-        velocity=v.get("velocity"),
-        yaw=v.get("yaw"),
-        position_sp=v.get("position_sp", (0.0, 0.0, 0.0)),
-        yaw_sp=float(v.get("yaw_sp", 0.0)),
-        attitude_cmd=v.get("attitude_cmd"),
-        thrust_cmd_n=v.get("thrust_cmd_n"),
-        thrust_cmd_us=v.get("thrust_cmd_us"),
-        saturated=bool(v.get("saturated", False)),
-        schedule=_schedule(v, t_log),
-        truth_check=check,
-    )
 
 
 class Timeline:
@@ -312,7 +111,7 @@ class Timeline:
                 if parts[2] == "truth/state":
                     v["truth"] = True
                 v["_t"] = m.log_time_ns / 1e9
-                _fold(v, parts[2], m.data)
+                fold(v, parts[2], m.data)
         self._cache = (k, state)
         return state
 
@@ -327,7 +126,7 @@ class Timeline:
     def snapshot(self, t: float) -> Snapshot:
         state = self._state(t)
         checks = self.truth_checks(t)
-        views = tuple(_view(n, state.get(n, {}), t, checks.get(n)) for n in self.vehicles)
+        views = tuple(vehicle_view(n, state.get(n, {}), t, checks.get(n)) for n in self.vehicles)
         return Snapshot(t=t - self.t0, vehicles=views, hl_rate_hz=20.0, log_path=self.name)
 
     def events_between(self, t_a: float, t_b: float) -> list[EventRecord]:

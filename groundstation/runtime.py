@@ -1,8 +1,10 @@
 """The real-time shell around `StationCore`: clock, ports, motion capture, log file, UI pipe.
 
-Split by concept: this file is the loop (`Runtime`) and its options; the process boundary
-(`RuntimeProcess`, the UI outbox, `RunSummary`) is `runtime_proc`, the thread's scheduling
-class and the late-tick trace are `runtime_loop`. All are importable from here.
+Split by concept: this file is the loop (`Runtime`) and its options; the input and output
+between ticks (ports, motion capture, the UI pipe, the guard before a tick) is the mixin
+`runtime_io.RuntimeIO`; the process boundary (`RuntimeProcess`, the UI outbox, `RunSummary`)
+is `runtime_proc`, the thread's scheduling class and the late-tick trace are `runtime_loop`.
+All are importable from here.
 
 It decides nothing. One loop, in its own process (`RuntimeProcess`) so that drawing the UI
 never disturbs it:
@@ -14,13 +16,12 @@ never disturbs it:
     tick: core.tick(t) → set point frames → ports; resend/expire commands; reopen lost ports
     every 1/snapshot_hz: Snapshot → UI;  always: events and answers → UI, records → MCAP
 
-Timing: `select.select` has microsecond timeouts (epoll's are milliseconds). Input is handled
-until a guard before a tick (`INPUT_GUARD_S`, or 1.5 × the longest recent handling); then
-the loop only sleeps (and spins the last `SPIN_S`), and the tick takes what arrived meanwhile
-first, so handling input does not delay the tick; only a kill (`is_urgent`) is handled in the
-guard too, at once, with what the UI sent before it. The process runs in a session of its own
-(its own autogroup: the drawing UI does not share its CPU share). `LoopTrace` blames each
-late tick on a cause (`RunSummary.trace`). The log file's
+Timing: input is handled until a guard before a tick (`INPUT_GUARD_S`, or 1.5 × the longest
+recent handling); then the loop only sleeps (and spins the last `SPIN_S`), and the tick takes
+what arrived meanwhile first, so handling input does not delay the tick; only a kill
+(`is_urgent`) is handled in the guard too, at once (`runtime_io` says how). The process runs
+in a session of its own (its own autogroup: the drawing UI does not share its CPU share).
+`LoopTrace` blames each late tick on a cause (`RunSummary.trace`). The log file's
 chunk flush (zstd, ~1 s of data) is triggered only right after a tick, never just before
 one, and the file itself is written by a background thread (`bgfile`), so a disk that stalls
 never stalls the loop. The pipe to the UI is written by a sender thread from a bounded
@@ -34,7 +35,6 @@ import contextlib
 import gc
 import os
 import resource
-import select
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -49,15 +49,12 @@ from groundstation.links import Link
 from groundstation.mcaplog import LogWriter
 from groundstation.mocap.udp import UdpMocapSource, open_mocap
 from groundstation.runtime_core import StationCore, VehicleLink, ns
+from groundstation.runtime_io import INPUT_GUARD_MAX, INPUT_GUARD_S, SPIN_S, RuntimeIO
 from groundstation.runtime_loop import RT_PRIORITY, LoopTrace, apply_scheduling
 from groundstation.runtime_proc import Outbox, RunSummary, RuntimeProcess
-from groundstation.runtime_requests import is_urgent
 from groundstation.runtime_stats import PeriodStats
 from groundstation.scenarios.pair import PairConfig
 
-SPIN_S = 0.0005  # busy-wait this close to a tick instead of sleeping
-INPUT_GUARD_S = 0.002  # input arriving this close to a tick is handled by the tick, first;
-INPUT_GUARD_MAX = 0.3  # more if handling input took longer lately (at most this many periods)
 SHUTDOWN_GRACE_S = 0.6  # after Shutdown, wait this long at most for disarm acks
 WARMUP_S = 1.0  # period statistics start after this long
 LATE_WARN_S = 0.005  # a period error above this (or a quarter period) is an event
@@ -87,7 +84,7 @@ class RuntimeOptions:
         return Path("logs") / time.strftime("gs-%Y%m%d-%H%M%S.mcap")
 
 
-class Runtime:
+class Runtime(RuntimeIO):
     """The shell. `run()` returns when asked to stop (Shutdown, SIGTERM, pipe closed, duration)."""
 
     def __init__(self, opts: RuntimeOptions, conn: Connection | None = None) -> None:
@@ -132,72 +129,6 @@ class Runtime:
         self._stop = True
         self._stop_reason = reason
 
-    # ----------------------------------------------------------------- I/O helpers
-    def _service_links(self, t: float) -> None:
-        for name, link in self.links.items():
-            ev = link.service(t)
-            if ev is not None:
-                self.core.on_link(t, name, ev.state, ev.detail, link.reconnects)
-
-    def _read_links(self, t: float, ready: set[int] | None) -> None:
-        for name, link in self.links.items():
-            fd = link.fileno()
-            if link.port is None or (ready is not None and fd is not None and fd not in ready):
-                continue
-            data, ev = link.read(t)
-            if data:
-                self.core.on_rx(t, name, data)
-            if ev is not None:
-                self.core.on_link(t, name, ev.state, ev.detail, link.reconnects)
-
-    def _write_links(self, t: float) -> None:
-        for name, link in self.links.items():
-            data = self.core.take_output(t, name)
-            if not data:
-                continue
-            _, ev = link.write(t, data)
-            self.core.on_dropped(name, link.dropped)
-            if ev is not None:
-                self.core.on_link(t, name, ev.state, ev.detail, link.reconnects)
-
-    def _receive(self, t: float) -> None:
-        """Move what the UI sent into the inbox (in order)."""
-        assert self.conn is not None
-        try:
-            while self.conn.poll():
-                self._inbox.append(self.conn.recv())
-        except (EOFError, OSError):
-            self._begin_shutdown(t)
-            self.stop("the UI closed the pipe")
-
-    def _handle_inbox(self, t: float) -> None:
-        inbox, self._inbox = self._inbox, []
-        for req in inbox:
-            if isinstance(req, Shutdown):
-                self._begin_shutdown(t)
-            self.core.handle(t, req)
-
-    def _guard_sleep(self, seconds: float) -> None:
-        """Sleep through the guard before a tick. Requests arriving now wait for the tick
-        (which takes them first), except a kill: it, and what the UI sent before it, is
-        handled and written at once, so a kill never waits for the tick."""
-        if self.conn is None:
-            select.select([], [], [], seconds)
-            return
-        end = time.monotonic() + seconds
-        while not self._stop and (left := end - time.monotonic()) > 0.0:
-            try:
-                ready, _, _ = select.select([self.conn], [], [], left)
-            except (InterruptedError, OSError, ValueError):
-                ready = []
-            if not ready:
-                return
-            t = self.now()
-            self._receive(t)
-            if any(is_urgent(r) for r in self._inbox):
-                self._handle_inbox(t)
-                self._write_links(t)
-
     def _begin_shutdown(self, t: float) -> None:
         if self._shutdown_t is None:
             self._shutdown_t = t
@@ -210,70 +141,6 @@ class Runtime:
             self.outbox.put(ev)
         for r in results:
             self.outbox.put(r)
-
-    def _inputs(self) -> tuple[list[Any], bool]:
-        """What to select on; True if some open port has no fd and must be polled."""
-        rlist: list[Any] = []
-        polled = False
-        for link in self.links.values():
-            fd = link.fileno()
-            if fd is not None:
-                rlist.append(fd)
-            elif link.port is not None:
-                polled = True
-        if self.mocap is not None:
-            rlist.append(self.mocap.sock)
-        if self.conn is not None:
-            rlist.append(self.conn)
-        return rlist, polled
-
-    def _handle_input(self, timeout: float) -> bool:
-        """Wait up to `timeout` for input and handle what came; True if something was ready."""
-        rlist, polled = self._inputs()
-        if polled:
-            timeout = min(timeout, 0.002)
-        called = time.monotonic()
-        try:
-            ready, _, _ = select.select(rlist, [], [], timeout)
-        except (InterruptedError, OSError, ValueError):
-            ready = []
-        self.trace.waited(called, timeout, time.monotonic(), bool(ready))
-        if not ready and not polled and not self._inbox:
-            return False
-        t = self.now()
-        fds = {r if isinstance(r, int) else r.fileno() for r in ready}
-        if self.mocap is not None and self.mocap.sock.fileno() in fds:
-            for name, frame in self.mocap.poll(t):
-                self.core.on_mocap(t, name, frame)
-        if self.conn is not None and self.conn.fileno() in fds:
-            self._receive(t)
-        self._handle_inbox(t)  # with what the guard received and kept for the tick
-        self._read_links(t, fds if not polled else None)
-        self._write_links(t)  # kill and other commands go out at once
-        self.trace.handled_input(time.monotonic())
-        return bool(ready)
-
-    def _wait_until(self, due: float) -> None:
-        """Handle input until the guard (`LoopTrace.input_guard`) before monotonic `due`, then sleep
-        and, for the last `SPIN_S`, spin: input arriving in the guard waits for the tick
-        (which takes it first), so that handling it cannot delay the tick."""
-        trace = self.trace
-        while not self._stop:
-            now = time.monotonic()
-            trace.waiting(now)
-            remaining = due - now - SPIN_S
-            if remaining <= 0.0:
-                trace.spinning(now)
-                while time.monotonic() < due:
-                    pass
-                return
-            guard = trace.input_guard(INPUT_GUARD_S, INPUT_GUARD_MAX * self.settings.dt)
-            until_guard = due - guard - now
-            if until_guard > 0.0:
-                self._handle_input(until_guard)
-                continue
-            self._guard_sleep(remaining)  # the guard: a sleep (a kill is still handled at once)
-            trace.waited(now, remaining, time.monotonic(), False)
 
     # ----------------------------------------------------------------- the loop
     def run(self) -> RunSummary:
@@ -402,7 +269,10 @@ class Runtime:
 
 
 __all__ = [
+    "INPUT_GUARD_MAX",
+    "INPUT_GUARD_S",
     "RT_PRIORITY",
+    "SPIN_S",
     "RunSummary",
     "Runtime",
     "RuntimeOptions",
