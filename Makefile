@@ -10,7 +10,7 @@ CORES  := groundstation/control groundstation/protocol groundstation/station.py 
           groundstation/runtime_core.py groundstation/runtime_requests.py groundstation/runtime_downlink.py \
           groundstation/runtime_vehicle.py groundstation/runtime_loop.py \
           groundstation/flightscript.py groundstation/flightscript_runner.py \
-          groundstation/replay_truth.py groundstation/replay_fold.py groundstation/replay_tracks.py \
+          groundstation/replay_truth.py groundstation/replay_fold.py groundstation/replay.py groundstation/replay_tracks.py \
           firmware_emu/dynamics.py firmware_emu/vehicles.py firmware_emu/imu.py \
           firmware_emu/autopilot.py firmware_emu/autopilot_calibration.py \
           firmware_emu/autopilot_control.py firmware_emu/autopilot_params.py \

@@ -59,7 +59,7 @@ def merged_messages(
     ref = next((o for o in origins if o is not None), None)
     for p, origin in zip(paths, origins, strict=True):
         shift = 0 if origin is None or ref is None else origin.shift_ns(ref)
-        got = read_messages(p, None if topics is None else topics(Path(p)))
+        got: Iterable[LoggedMessage] = read_messages(p, None if topics is None else topics(Path(p)))
         if shift:
             got = [replace(m, log_time_ns=m.log_time_ns + shift) for m in got]
         msgs.extend(got)
