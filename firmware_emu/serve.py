@@ -308,6 +308,8 @@ def serve(opts: ServeOptions) -> int:
             elif now - due > 0.25:  # far behind (a stall): resynchronise, do not burst
                 overruns += 1
                 t_wall0 = now - k * dt
+                # world time now lags the clock origin logged at the start by this much
+                log.event(world.t, f"stall: world time resynchronised {now - due:.3f} s late")
             tick_start = time.monotonic()
             cpu_start = time.thread_time()
             periods.append(tick_start)
