@@ -18,6 +18,7 @@ CORES  := groundstation/control groundstation/protocol groundstation/station.py 
           firmware_emu/scenarios firmware_emu/coupling.py firmware_emu/capture.py \
           firmware_emu/aero.py firmware_emu/wake.py firmware_emu/impact.py \
           firmware_emu/world_coupling.py firmware_emu/sim_coupling.py firmware_emu/rotations.py \
+          firmware_emu/sim_overrides.py \
           firmware_emu/link_model.py firmware_emu/firmware.py firmware_emu/sim_link.py \
           groundstation/fleet.py groundstation/station_types.py groundstation/scenarios \
           firmware_emu/compare.py

@@ -14,7 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from firmware_emu.cli import _read_run, main
+from firmware_emu.cli import main
+from firmware_emu.cli_sim import read_run
 from firmware_emu.compare import (
     CompareError,
     RunRecord,
@@ -25,7 +26,8 @@ from firmware_emu.compare import (
     versus,
 )
 from firmware_emu.scenarios import get_scenario
-from firmware_emu.sim import SimConfig, SimSetupError, run_scenario, with_gains, with_hl_rate
+from firmware_emu.sim import SimConfig, run_scenario
+from firmware_emu.sim_overrides import SimSetupError, with_gains, with_hl_rate
 from groundstation.mcaplog.reader import read_messages
 from groundstation.mcaplog.topics import VehicleTopics
 from groundstation.mcaplog.writer import LogWriter
@@ -51,7 +53,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def _metrics(path: Path) -> dict[str, float]:
-    return dict(_read_run(path).result["metrics"])
+    return dict(read_run(path).result["metrics"])
 
 
 def test_softer_kp_rises_slower_and_overshoots_less(runs: dict[str, Path]) -> None:
@@ -59,7 +61,7 @@ def test_softer_kp_rises_slower_and_overshoots_less(runs: dict[str, Path]) -> No
     base, soft = _metrics(runs["base"]), _metrics(runs["kp1"])
     assert soft[RISE] > 1.4 * base[RISE]  # ≥ √2 slower from ωn alone, more from ζ
     assert soft[OVERSHOOT] < base[OVERSHOOT]
-    meta_base, meta_soft = _read_run(runs["base"]).metadata, _read_run(runs["kp1"]).metadata
+    meta_base, meta_soft = read_run(runs["base"]).metadata, read_run(runs["kp1"]).metadata
     assert meta_base["kp"] == "2,2,2" and meta_base["overrides"] == "none"
     assert meta_soft["kp"] == "1,1,1" and meta_soft["kd"] == "1.7,1.7,2.4"
     assert meta_soft["overrides"] == "kp1" and meta_soft["hl_rate_hz"] == "20"
@@ -73,7 +75,7 @@ def test_fw_override_reaches_the_firmware_twin_and_the_log(runs: dict[str, Path]
 
     assert rate_p(runs["fw"]) == [9.0, 9.0, 70.0]
     assert rate_p(runs["base"])[0] > 15.0  # the tuned default (~19.6 µs/(rad/s))
-    meta = _read_run(runs["fw"]).metadata
+    meta = read_run(runs["fw"]).metadata
     assert '"rate_p_us": [9, 9, 70]' in meta["fw_overrides"]
     assert re.fullmatch(r"fw[0-9a-f]{6}", meta["overrides"])
     # half the rate P (the attitude loop's damping): the attitude overshoots its set point,
@@ -131,7 +133,7 @@ def test_an_override_without_out_gets_its_own_file_names(
     assert (logs / f"{stem}.mcap").is_file() and (logs / f"{stem}.csv").is_file()
     assert "log:    logs/hover-seed0-kp1.5-kd1.7_1.7_2-hl10.mcap" in out
     assert "kp = 1.5, kd = 1.7,1.7,2" in out and "HL loop: 10 Hz [--hl-rate]" in out
-    assert _read_run(logs / f"{stem}.mcap").metadata["hl_rate_hz"] == "10"
+    assert read_run(logs / f"{stem}.mcap").metadata["hl_rate_hz"] == "10"
     assert not (tmp_path / "logs" / "hover-seed0.mcap").exists()
 
 
@@ -170,7 +172,7 @@ def test_coupling_scenario_says_its_schedules_are_not_changed(
                  "--out", str(out)]) in (0, 1)  # fmt: skip
     text = capsys.readouterr().out
     assert "flies its gain schedules" in text and "joint_schedule" in text
-    assert _read_run(out).metadata["gain_schedule"] == "yes"
+    assert read_run(out).metadata["gain_schedule"] == "yes"
 
 
 def test_hl_rate_changes_how_often_the_ground_station_ticks() -> None:
