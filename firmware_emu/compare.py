@@ -4,15 +4,17 @@ A run is what a lockstep log holds of it: its `quadlink` metadata (scenario, see
 rate, autopilot overrides; `firmware-emu sim` writes them) and its one scenario result record
 (`SimLog.result`: passed, criteria with limits, metrics). The first run is the baseline; every
 other run's value is set against it as a ratio (``×``, run / baseline) when the baseline is
-non-zero, else as a difference (``Δ``, run − baseline). The log stores non-finite values (a
-step that never settled, a leg the flight did not reach) as null: they show as ``n/a`` and are
-not compared. Reading the files is the shell's (`cli._cmd_compare`).
+non-zero, else as a difference (``Δ``, run − baseline). Non-finite values (a step that never
+settled, a leg the flight did not reach) are logged as "inf"/"nan" (`simlog.wire_number`) and
+shown as such: equal to the same, not comparable to a number. Older logs have null there
+(``n/a``). Reading the files is the shell's (`cli_sim.cmd_compare`).
 """
 
 from __future__ import annotations
 
 import fnmatch
 import json
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -68,8 +70,10 @@ class Versus:
 def versus(base: float | None, value: float | None) -> Versus:
     if base is None or value is None:
         return Versus("none")
-    if value == base:
+    if value == base:  # also inf against inf (both never settled)
         return Versus("same")
+    if not (math.isfinite(base) and math.isfinite(value)):
+        return Versus("none")
     if base != 0.0:
         return Versus("ratio", value / base)
     return Versus("diff", value - base)
@@ -112,6 +116,8 @@ def _plain(v: Any) -> str:
 
 
 def _num(v: Any) -> float | None:
+    if isinstance(v, str) and v in ("inf", "-inf", "nan"):  # `simlog.wire_number`
+        return float(v)
     if isinstance(v, bool) or not isinstance(v, int | float):
         return None
     return float(v)
@@ -196,7 +202,7 @@ def format_table(runs: Sequence[RunRecord], rows: Sequence[Row]) -> str:
     lines += [f"{labels[i]} = {runs[i].path}" for i in range(1, n)]
     lines.append(
         "vs A: ×r = run / baseline (baseline non-zero), Δd = run − baseline (baseline 0), "
-        "= same, — not comparable (missing, or non-finite: logged as n/a)"
+        "= same, — not comparable (missing, inf/nan against a number, n/a: null in older logs)"
     )
     scenarios = {str(r.metadata.get("scenario", r.result.get("name", "?"))) for r in runs}
     if len(scenarios) > 1:

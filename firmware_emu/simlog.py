@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import math
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -43,6 +44,12 @@ def _plain(obj: Any) -> Any:
     if isinstance(obj, list | tuple):
         return [_plain(v) for v in obj]
     return obj
+
+
+def wire_number(x: float) -> float | str:
+    """A result number for JSON: non-finite ones as "inf", "-inf" or "nan" (a step that never
+    settled, a leg not reached), which JSON cannot carry and would otherwise log as null."""
+    return x if math.isfinite(x) else str(float(x))
 
 
 class SimLog:
@@ -146,9 +153,15 @@ class SimLog:
                 "name": result.name,
                 "seed": result.seed,
                 "passed": result.passed,
-                "metrics": result.metrics,
+                "metrics": {k: wire_number(v) for k, v in result.metrics.items()},
                 "criteria": [
-                    {"name": c.name, "value": c.value, "limit": c.limit, "op": c.op, "ok": c.ok}
+                    {
+                        "name": c.name,
+                        "value": wire_number(c.value),
+                        "limit": c.limit,
+                        "op": c.op,
+                        "ok": c.ok,
+                    }
                     for c in result.criteria
                 ],
             },

@@ -236,3 +236,29 @@ def test_run_from_log_refuses_no_or_many_results() -> None:
         run_from_log("serve.mcap", {}, [])
     with pytest.raises(CompareError, match="2 scenario result records"):
         run_from_log("x.mcap", {}, [{"passed": True, "metrics": {}}] * 2)
+
+
+def test_a_step_that_never_settled_is_logged_as_inf_and_compared_as_such(
+    tmp_path: Path,
+) -> None:
+    """JSON has no inf: the log used to write null, so "never settled" could not be told from
+    "missing". Through a real SimLog and back."""
+    from firmware_emu.scenarios.base import ScenarioResult
+    from firmware_emu.scenarios.metrics import Criterion
+    from firmware_emu.simlog import SimLog
+
+    paths = []
+    for name, settle in (("a", 3.0), ("b", math.inf), ("c", math.inf)):
+        path = tmp_path / f"{name}.mcap"
+        log = SimLog(path, metadata={"scenario": "hover", "seed": "0"})
+        crit = (Criterion("settling_s", settle, 6.0),)
+        log.result(1.0, ScenarioResult("hover", 0, settle < 6.0, crit, {"rise_s": math.nan}))
+        log.close()
+        paths.append(path)
+    runs = [read_run(p) for p in paths]
+    assert runs[1].result["criteria"][0]["value"] == "inf"
+    rows = {r.name: r for r in compare_rows(runs)}
+    settling = rows["settling_s"]
+    assert settling.cells == ("3 PASS", "inf FAIL", "inf FAIL")
+    assert settling.vs[0].kind == "none"  # a number against inf: not a ratio
+    assert rows["rise_s"].cells == ("nan", "nan", "nan")
