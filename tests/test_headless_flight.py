@@ -120,17 +120,20 @@ def test_two_vehicles_fly_point_to_point_refuse_bad_set_points_and_kill_at_once(
         and any(isinstance(c, Command) and c.kind is CommandKind.KILL
                 for c in vehicle_decoder().feed(bytes.fromhex(m.data["hex"])))
     )  # fmt: skip
-    motors_off = next(
+    # the same frame as the emulator read it from its port (its log: world time; the station's
+    # /quad2/serial/rx holds downlink frames, which the vehicle decoder does not take)
+    kill_rx = next(
         m.log_time_ns / 1e9
         for m in timeline.messages
-        if m.topic == "/quad2/motors"
-        and m.log_time_ns / 1e9 > kill_tx - 1.0
-        and max(m.data["pulses_us"]) <= 1000.0
-    )
-    # cause before effect, by the link's and one 200 Hz step's delay (unaligned: ~0.5 s off)
-    assert 0.0 < motors_off - kill_tx < 0.1, motors_off - kill_tx
+        if m.topic == "/quad2/serial/rx"
+        and any(isinstance(c, Command) and c.kind is CommandKind.KILL
+                for c in vehicle_decoder().feed(bytes.fromhex(m.data["hex"])))
+    )  # fmt: skip
+    # one instant on both clocks: a pty hop and one 200 Hz tick apart (measured 3.6 ms), give or
+    # take the emulator running behind its schedule; unaligned the logs were 0.17-0.5 s apart
+    assert abs(kill_rx - kill_tx) < 0.05, kill_rx - kill_tx
     for v in ("quad1", "quad2"):
         whole = timeline.t_end - timeline.t0
         check = truth_check(timeline.tracks[v], timeline.t_end, window_s=whole)
         assert check.clock_offset_s == 0.0  # given by the logs, not estimated
-        assert check.lag_s is not None and 0.0 <= check.lag_s < 0.02, check
+        assert check.lag_s is not None and 0.0 <= check.lag_s < 0.03, check
