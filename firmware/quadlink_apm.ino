@@ -45,6 +45,8 @@ void setup() {
     ql_est_init(&est, EST_TAU_S);
     t_prev = micros();
     ql_fw_init(&fw, &kParams, QL_PROTOCOL, t_prev, 10.0f, 1.0f, XBEE_BAUD, 3.0f);
+    /* telemetry tells the ground why this boot happened (watchdog, brown-out, reset pin) */
+    ql_fw_set_reset_cause(&fw, reset_cause_code());
     /* last: mpu_init() takes ~200 ms of delays; until here the ESCs sit at pulse_off, so a
      * hang in setup() cannot fly away. (.init3 disabled a watchdog left on by a WDT reset.) */
     wdt_start();

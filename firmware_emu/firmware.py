@@ -16,7 +16,7 @@ from firmware_emu.autopilot import Autopilot
 from groundstation.protocol import v1, v2
 from groundstation.protocol.codecs import vehicle_encoder
 from groundstation.protocol.counters import ParserCounters
-from groundstation.protocol.messages import Heartbeat, Telemetry
+from groundstation.protocol.messages import Heartbeat, ResetCause, Telemetry
 from groundstation.protocol.parser import V2Decoder, vehicle_decoder
 from groundstation.protocol.telemetry import TelemetryBuilder
 
@@ -30,6 +30,8 @@ class FirmwareConfig:
     heartbeat_rate_hz: float = 1.0
     baud: int = 19200  # serial rate, for the idle-line timeout [bit/s]
     idle_chars: float = 3.0  # silence that ends a frame attempt [character times] (XBee RO)
+    reset_cause: ResetCause = ResetCause.POWER_ON  # what reset the MCU before this boot
+    #   (the C board reads MCUSR at boot: board/watchdog.h); telemetry carries it
 
 
 class _HeartbeatTap:
@@ -75,7 +77,7 @@ class Firmware:
         self.tap = _HeartbeatTap(inner)
         autopilot.decoder = self.tap
         autopilot.encoder = vehicle_encoder() if self.config.protocol == "v2" else None
-        self._telemetry = TelemetryBuilder()
+        self._telemetry = TelemetryBuilder(self.config.reset_cause)
         self._next_tlm = autopilot.t_boot
         self._next_hb = autopilot.t_boot
         self._hb_seq = 0

@@ -34,6 +34,8 @@
 #include <avr/wdt.h>
 #include <stdint.h>
 
+#include "../core/ql_protocol_gen.h"
+
 #define QL_WDT_TIMEOUT WDTO_60MS
 #define QL_WDT_TIMEOUT_MS (16u << QL_WDT_TIMEOUT) /* nominal: 2K << WDP cycles at 128 kHz */
 
@@ -45,5 +47,16 @@ static inline void wdt_kick(void) { wdt_reset(); }
  * 0 if the code was restarted without a hardware reset (a jump to 0). */
 uint8_t reset_cause(void);
 static inline bool reset_by_watchdog(void) { return (reset_cause() & _BV(WDRF)) != 0; }
+/* The cause telemetry reports (QL_RESET_*, core/ql_protocol_gen.h; flags bits 3-4). Several
+ * MCUSR bits can be set at once (flags accumulate until cleared, and this code clears them at
+ * every boot), so the most telling wins: WDRF (the firmware hung) > BORF (the supply sagged)
+ * > EXTRF (the reset pin) > PORF. JTRF alone and no bit at all (a jump to 0) report power-on. */
+static inline uint8_t reset_cause_code(void) {
+    const uint8_t r = reset_cause();
+    if (r & _BV(WDRF)) return QL_RESET_WATCHDOG;
+    if (r & _BV(BORF)) return QL_RESET_BROWN_OUT;
+    if (r & _BV(EXTRF)) return QL_RESET_EXTERNAL;
+    return QL_RESET_POWER_ON;
+}
 
 #endif

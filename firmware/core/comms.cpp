@@ -104,6 +104,10 @@ void ql_fw_init(QlFirmware* fw, const QlParams* p, uint8_t protocol, uint32_t t_
     fw->idle_us = idle_chars * 10.0f * 1e6f / (float)(baud ? baud : 1u);
 }
 
+void ql_fw_set_reset_cause(QlFirmware* fw, uint8_t cause) {
+    fw->reset_cause = QL_RESET_VALID(cause) ? cause : (uint8_t)QL_RESET_POWER_ON;
+}
+
 const QlCounters* ql_fw_counters(const QlFirmware* fw) {
     return fw->protocol == QL_PROTO_V2 ? &fw->dec.v2.c : &fw->dec.v1.c;
 }
@@ -181,7 +185,8 @@ static void encode_telemetry(QlFirmware* fw, QlTelemetryWire* t) {
     o->t_ms = fw->clock.ms + (fw->clock.rem_us >= 500 ? 1u : 0u);
     t->t_ms = o->t_ms;
     t->mode = s->mode;
-    t->flags = (uint8_t)((s->led_on ? QL_FLAG_LED : 0) | (s->armed ? QL_FLAG_ARMED : 0));
+    t->flags = (uint8_t)((s->led_on ? QL_FLAG_LED : 0) | (s->armed ? QL_FLAG_ARMED : 0) |
+                         ((fw->reset_cause << QL_FLAG_RESET_SHIFT) & QL_FLAG_RESET_MASK));
     t->failsafe = s->failsafe;
     t->cal_remaining_10ms = (uint16_t)q_bounded(s->calibration_remaining_s, (float)QL_CAL_REMAINING_PER_S, 0, 0xFFFF);
     t->roll_cdeg = ql_q_wrapped_angle(s->attitude[0], QL_CDEG);

@@ -65,10 +65,16 @@ struct QlFirmware {
     uint32_t reply_dropped;        /* acks that did not fit the caller's buffer */
     uint32_t t_rx_us;
     QlOutgoing out;
+    uint8_t reset_cause;           /* QL_RESET_*: why the MCU last reset (telemetry flags bits 3-4) */
 };
 
 void ql_fw_init(QlFirmware* fw, const QlParams* p, uint8_t protocol, uint32_t t_boot_us,
                 float telemetry_rate_hz, float heartbeat_rate_hz, uint32_t baud, float idle_chars);
+/* Why the MCU last reset, for telemetry (QL_RESET_POWER_ON .. QL_RESET_WATCHDOG; anything else
+ * is sent as power-on). The core reads no hardware: the board derives the code from MCUSR
+ * (board/watchdog.h reset_cause_code()) and passes it in once, after ql_fw_init (which sets
+ * power-on, as the twin's FirmwareConfig default). */
+void ql_fw_set_reset_cause(QlFirmware* fw, uint8_t cause);
 /* Bytes from the radio at t (call every loop, also with none: after idle_chars character
  * times of silence a partial frame is flushed); writes the replies (acks) to out, returns
  * their length. */

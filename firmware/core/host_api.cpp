@@ -128,6 +128,7 @@ EXPORT void ql_host_fw_init(QlFirmware* fw, const QlParams* p, int protocol, uin
                             float hb_hz, uint32_t baud, float idle_chars) {
     ql_fw_init(fw, p, (uint8_t)protocol, t_boot_us, tlm_hz, hb_hz, baud, idle_chars);
 }
+EXPORT void ql_host_fw_set_reset_cause(QlFirmware* fw, int cause) { ql_fw_set_reset_cause(fw, (uint8_t)cause); }
 EXPORT size_t ql_host_fw_receive(QlFirmware* fw, uint32_t t_us, const uint8_t* data, size_t n, uint8_t* out,
                                  size_t cap) {
     return ql_fw_receive(fw, t_us, data, n, out, cap);

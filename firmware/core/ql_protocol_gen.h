@@ -43,6 +43,9 @@
 #define QL_FLAG_LED 0x01
 #define QL_FLAG_ARMED 0x02
 #define QL_FLAG_HAS_SEQ 0x04
+#define QL_FLAG_RESET_SHIFT 3
+#define QL_FLAG_RESET_MASK 0x18
+#define QL_FLAGS_KNOWN 0x1F
 
 #define QL_CMD_ARM 1
 #define QL_CMD_DISARM 2
@@ -65,6 +68,11 @@
 #define QL_FS_LEVEL_DESCEND 1
 #define QL_FS_MOTORS_OFF 2
 #define QL_FS_VALID(v) ((v) == 0 || (v) == 1 || (v) == 2)
+#define QL_RESET_POWER_ON 0
+#define QL_RESET_EXTERNAL 1
+#define QL_RESET_BROWN_OUT 2
+#define QL_RESET_WATCHDOG 3
+#define QL_RESET_VALID(v) ((v) == 0 || (v) == 1 || (v) == 2 || (v) == 3)
 
 #define QL_V1_FRAME_LEN 9
 #define QL_V1_END_BYTE 0xFF

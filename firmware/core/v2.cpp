@@ -89,8 +89,7 @@ static bool decode_payload(uint8_t id, const uint8_t* p, QlMsg* m) {
             t->bytes_skipped = ql_get_u16(p + 35);
             t->last_seq = p[37];
             t->last_seq_age_ms = ql_get_u16(p + 38);
-            const uint8_t known = QL_FLAG_LED | QL_FLAG_ARMED | QL_FLAG_HAS_SEQ;
-            return QL_MODE_VALID(t->mode) && QL_FS_VALID(t->failsafe) && !(t->flags & ~known) &&
+            return QL_MODE_VALID(t->mode) && QL_FS_VALID(t->failsafe) && !(t->flags & ~QL_FLAGS_KNOWN) &&
                    angle_ok(t->roll_cdeg, QL_YAW_LIMIT_CDEG) && angle_ok(t->pitch_cdeg, QL_TILT_LIMIT_CDEG) &&
                    angle_ok(t->yaw_cdeg, QL_YAW_LIMIT_CDEG) && mx <= QL_PULSE_MAX_DUS &&
                    !(!(t->flags & QL_FLAG_HAS_SEQ) && (t->last_seq || t->last_seq_age_ms));

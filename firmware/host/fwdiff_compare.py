@@ -113,7 +113,7 @@ def _compare_outgoing(k: int, t: int, m_py: list, m_c: list, rep: Report) -> Non
         assert isinstance(a, Telemetry) and isinstance(b, Telemetry)
         rep.telemetry += 1
         exact = ("t", "mode", "led_on", "armed", "failsafe", "frames_good", "frames_bad",
-                 "bytes_skipped", "last_seq", "last_seq_t", "seq")  # fmt: skip
+                 "bytes_skipped", "last_seq", "last_seq_t", "seq", "reset_cause")  # fmt: skip
         for f in exact:
             if getattr(a, f) != getattr(b, f):
                 raise MismatchError(

@@ -42,8 +42,11 @@ def run_firmware_scenario(sc: Scenario, c_params_overrides: dict | None = None) 
     c_params = dataclasses.replace(params, **c_params_overrides) if c_params_overrides else params
     boot_us = 10 * int(rng.integers(0, 100_000)) + 3
     py_ap = Autopilot(params, t_boot=boot_us / 1e6)
-    py = Firmware(py_ap, FirmwareConfig(protocol=sc.protocol))
-    cc = qlcore.Firmware(c_params, sc.protocol, boot_us)
+    from groundstation.protocol.messages import ResetCause
+
+    cause = ResetCause(sc.reset_cause)
+    py = Firmware(py_ap, FirmwareConfig(protocol=sc.protocol, reset_cause=cause))
+    cc = qlcore.Firmware(c_params, sc.protocol, boot_us, reset_cause=int(cause))
     n_ticks = int(sc.seconds * 1e6 / STEP_US)
     end_us = boot_us + n_ticks * STEP_US
     script = _ground_script(sc, rng, boot_us, end_us)

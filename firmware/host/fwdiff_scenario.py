@@ -20,6 +20,7 @@ class Scenario:
     trig: bool = False  # pass estimator-style sin/cos with the IMU samples
     direct_commands: bool = False  # v1: commands go straight to the autopilots
     corruption: float = 2e-3  # per-byte bit-flip probability on the uplink
+    reset_cause: int = 0  # ResetCause both sides boot with (telemetry flags bits 3-4)
 
 
 @dataclass

@@ -34,6 +34,7 @@ class Firmware:
         heartbeat_rate_hz: float = 1.0,
         baud: int = 19200,
         idle_chars: float = 3.0,
+        reset_cause: int = 0,
     ) -> None:
         self.c = core()
         self.params = Params.from_py(params)
@@ -49,6 +50,8 @@ class Firmware:
             baud,
             idle_chars,
         )
+        if reset_cause:  # ql_fw_init sets power-on (0), like the twin's FirmwareConfig
+            self.c.lib.ql_host_fw_set_reset_cause(self.buf, int(reset_cause))
         self._reply = (ct.c_uint8 * 4096)()
         self._pulses = (ct.c_float * MAX_ROTORS)()
 

@@ -91,6 +91,7 @@ class Core:
                     ct.c_float,
                 ],
             ),
+            "ql_host_fw_set_reset_cause": (None, [ct.c_void_p, ct.c_int]),
             "ql_host_fw_receive": (
                 ct.c_size_t,
                 [ct.c_void_p, ct.c_uint32, ct.c_char_p, ct.c_size_t, _U8P, ct.c_size_t],

@@ -21,6 +21,7 @@ from groundstation.protocol.messages import (
     CommandKind,
     Failsafe,
     Heartbeat,
+    ResetCause,
     Setpoint,
     Telemetry,
     VehicleMode,
@@ -76,6 +77,7 @@ def message_from_words(w: Sequence[int], v1_units: bool = False) -> object:
             last_seq=f[19] if has else None,
             last_seq_t=(t_ms - f[20]) / 1000.0 if has else None,
             seq=seq,
+            reset_cause=ResetCause((flags & v2.FLAG_RESET_MASK) >> v2.FLAG_RESET_SHIFT),
         )
     raise ValueError(f"C decoder returned unknown id {mid}")
 

@@ -79,12 +79,16 @@ def protocol_header() -> str:
     d(f"#define QL_FLAG_LED 0x{v2.FLAG_LED:02X}")
     d(f"#define QL_FLAG_ARMED 0x{v2.FLAG_ARMED:02X}")
     d(f"#define QL_FLAG_HAS_SEQ 0x{v2.FLAG_HAS_SEQ:02X}")
+    d(f"#define QL_FLAG_RESET_SHIFT {v2.FLAG_RESET_SHIFT}")
+    d(f"#define QL_FLAG_RESET_MASK 0x{v2.FLAG_RESET_MASK:02X}")
+    d(f"#define QL_FLAGS_KNOWN 0x{v2.FLAGS_KNOWN:02X}")
     d("")
     for enum_cls, prefix in (
         (messages.CommandKind, "QL_CMD"),
         (messages.AckReason, "QL_ACK"),
         (messages.VehicleMode, "QL_MODE"),
         (messages.Failsafe, "QL_FS"),
+        (messages.ResetCause, "QL_RESET"),
     ):
         for m in enum_cls:
             d(f"#define {prefix}_{m.name} {int(m)}")

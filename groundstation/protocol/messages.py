@@ -84,6 +84,19 @@ class Failsafe(enum.IntEnum):
     MOTORS_OFF = 2
 
 
+class ResetCause(enum.IntEnum):
+    """Why the vehicle's MCU last reset (the boot telemetry reports on), from its MCUSR bits.
+
+    When several bits are set the firmware reports the most telling one: WATCHDOG > BROWN_OUT
+    > EXTERNAL > POWER_ON (a restart with no bit set, a jump to 0, reports POWER_ON).
+    """
+
+    POWER_ON = 0  # power-up (or no reset flag at all)
+    EXTERNAL = 1  # the reset pin (the reset button, a programmer, the USB serial's DTR)
+    BROWN_OUT = 2  # the supply dipped below the brown-out level (battery sag under load?)
+    WATCHDOG = 3  # the hardware watchdog: the firmware's loop stopped completing iterations
+
+
 @dataclass(frozen=True)
 class Heartbeat:
     """Liveness beacon ("I am alive"), sent both ways about once a second."""
@@ -116,3 +129,4 @@ class Telemetry:
     last_seq: int | None  # seq of the last setpoint applied; None before the first
     last_seq_t: float | None  # vehicle clock when it was applied [s]
     seq: int = 0  # telemetry frame counter
+    reset_cause: ResetCause = ResetCause.POWER_ON  # why the vehicle's MCU last reset

@@ -11,7 +11,7 @@ from typing import Protocol
 
 from groundstation.protocol.counters import ParserCounters
 from groundstation.protocol.errors import ProtocolError
-from groundstation.protocol.messages import Failsafe, Telemetry, VehicleMode
+from groundstation.protocol.messages import Failsafe, ResetCause, Telemetry, VehicleMode
 
 
 class StatusLike(Protocol):
@@ -43,10 +43,12 @@ class TelemetryBuilder:
     """Builds successive `Telemetry` frames: numbers them and measures the loop rate.
 
     The loop rate is the change in ``status.loop_count`` over the change in ``t`` since the
-    previous `build` (0 on the first).
+    previous `build` (0 on the first). ``reset_cause``: why the vehicle last reset, the same
+    in every frame of this boot (the board reads it once at start-up).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, reset_cause: ResetCause = ResetCause.POWER_ON) -> None:
+        self.reset_cause = ResetCause(reset_cause)
         self._prev: tuple[float, int] | None = None
         self._rate_hz = 0.0
         self._seq = 0
@@ -82,4 +84,5 @@ class TelemetryBuilder:
             last_seq=status.last_seq,
             last_seq_t=status.last_seq_t,
             seq=seq,
+            reset_cause=self.reset_cause,
         )

@@ -28,6 +28,7 @@ from groundstation.protocol.messages import (
     CommandKind,
     Failsafe,
     Heartbeat,
+    ResetCause,
     Setpoint,
     Telemetry,
     VehicleMode,
@@ -73,6 +74,9 @@ PULSE_MAX_US = 2500.0  # telemetry motor pulse range 0…this [µs]
 CAL_REMAINING_PER_S = 100  # calibration time left: 10 ms counts
 LOOP_RATE_PER_HZ = 10  # loop rate: 0.1 Hz counts
 FLAG_LED, FLAG_ARMED, FLAG_HAS_SEQ = 0x01, 0x02, 0x04
+FLAG_RESET_SHIFT = 3  # flags bits 3-4: the `ResetCause` of the current boot
+FLAG_RESET_MASK = 0x03 << FLAG_RESET_SHIFT
+FLAGS_KNOWN = FLAG_LED | FLAG_ARMED | FLAG_HAS_SEQ | FLAG_RESET_MASK  # bits 5-7 reserved (0)
 
 _SETPOINT = struct.Struct("<hhhHh")  # roll, pitch, yaw [cdeg], thrust [0.1 µs], yaw_mocap
 _COMMAND = struct.Struct("<B")  # kind
@@ -140,6 +144,15 @@ def _kind(kind: object) -> CommandKind:
     )
 
 
+def _reset_cause(cause: object) -> ResetCause:
+    if isinstance(cause, int) and cause in ResetCause._value2member_map_:
+        return ResetCause(cause)
+    raise ProtocolError(
+        f"telemetry reset_cause {cause!r} has no wire code; use one of "
+        f"{[c.name for c in ResetCause]}"
+    )
+
+
 def encode_payload(message: Message) -> tuple[MsgId, int, bytes]:
     """(id, seq, payload bytes) of ``message``; ProtocolError if it cannot be carried."""
     if isinstance(message, Setpoint):
@@ -182,6 +195,7 @@ def _telemetry_payload(m: Telemetry) -> bytes:
     if len(m.pulses_us) != 4:
         raise ProtocolError(f"telemetry carries 4 motor pulses, got {len(m.pulses_us)}")
     flags = (FLAG_LED if m.led_on else 0) | (FLAG_ARMED if m.armed else 0)
+    flags |= _reset_cause(m.reset_cause) << FLAG_RESET_SHIFT
     seq, age = 0, 0
     if m.last_seq is not None:
         flags |= FLAG_HAS_SEQ
@@ -270,7 +284,7 @@ def _telemetry(seq: int, payload: bytes) -> Telemetry | None:
     if (
         mode not in VehicleMode._value2member_map_
         or failsafe not in Failsafe._value2member_map_
-        or flags & ~(FLAG_LED | FLAG_ARMED | FLAG_HAS_SEQ)
+        or flags & ~FLAGS_KNOWN
         or not (
             _angle_ok(roll, 180.0) and _angle_ok(pitch, TILT_LIMIT_DEG) and _angle_ok(yaw, 180.0)
         )
@@ -297,4 +311,5 @@ def _telemetry(seq: int, payload: bytes) -> Telemetry | None:
         last_seq=last_seq if has_seq else None,
         last_seq_t=(t_ms - age) / 1000.0 if has_seq else None,
         seq=seq,
+        reset_cause=ResetCause((flags & FLAG_RESET_MASK) >> FLAG_RESET_SHIFT),
     )
