@@ -47,6 +47,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         duration_s=args.duration,
         couple=args.couple,
         scheduling=args.scheduling,
+        reset_cause=args.reset_cause,
     )
     return serve(opts)
 
@@ -202,6 +203,13 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["normal", "nice", "fifo"],
         help="the 200 Hz loop's scheduling class (fifo needs root or CAP_SYS_NICE; "
         "p99 period error ~5 ms normal vs ~0.1 ms fifo on a loaded 2-core box)",
+    )
+    v.add_argument(
+        "--reset-cause",
+        default="power_on",
+        choices=["power_on", "external", "brown_out", "watchdog"],
+        help="the vehicles boot as after this reset (their telemetry reports it; e.g. watchdog: "
+        "a firmware hang, brown-out: battery sag)",
     )
     v.set_defaults(func=_cmd_serve)
     d = sub.add_parser(

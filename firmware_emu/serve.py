@@ -41,6 +41,7 @@ from firmware_emu.vehicles import HORC250, VehicleParams
 from firmware_emu.world import World, WorldConfig
 from firmware_emu.world_coupling import CouplingConfig
 from groundstation.mocap.mavlink import MocapEncoder
+from groundstation.protocol.messages import ResetCause
 
 DEFAULT_MOCAP_PORT = 14560
 DEFAULT_LINK_DIR = Path("/tmp/quadlink-emu")
@@ -66,6 +67,9 @@ class ServeOptions:
     # from sleep (the scheduler runs something else); SCHED_FIFO, where privileges allow,
     # takes the p99 period error from ~3-6 ms to well under 1 ms (benchmarks/serve_loop.py)
     scheduling: str = "normal"
+    # what reset every vehicle's MCU before this boot, as its telemetry reports it:
+    # "power_on" | "external" | "brown_out" | "watchdog" (emulates a reboot after a hang)
+    reset_cause: str = "power_on"
 
 
 def coupling_for(opts: ServeOptions, names: list[str]) -> tuple[CouplingConfig | None, bool]:
@@ -204,6 +208,11 @@ def serve(opts: ServeOptions) -> int:
     from dataclasses import replace
 
     link_params = replace(preset, baud=opts.baud)
+    try:
+        cause = ResetCause[opts.reset_cause.upper()]
+    except KeyError:
+        print(f"firmware-emu: unknown reset cause {opts.reset_cause!r}", file=sys.stderr)
+        return 2
     fws: dict[str, Firmware] = {}
     ports: dict[str, Port] = {}
     up: dict[str, LinkModel] = {}
@@ -212,7 +221,8 @@ def serve(opts: ServeOptions) -> int:
     for i, (name, params, start, yaw) in enumerate(setups):
         ap = autopilot_params_for(params, calibration_delay_s=opts.calibration_s)
         v = world.add_vehicle(name, params, start, yaw, imu, ap)
-        fws[name] = Firmware(v.autopilot, FirmwareConfig(protocol=opts.protocol, baud=opts.baud))
+        fw_cfg = FirmwareConfig(protocol=opts.protocol, baud=opts.baud, reset_cause=cause)
+        fws[name] = Firmware(v.autopilot, fw_cfg)
         up[name] = LinkModel(link_params, rng.spawn(1)[0])
         down[name] = LinkModel(link_params, rng.spawn(1)[0])
         dev = opts.devices[i] if opts.devices else None

@@ -94,6 +94,7 @@ class VehicleView:
     setpoints_sent: bool = True  # False while the link is down or motion capture is stale
     schedule: ScheduleView | None = None  # its gain schedule, while one runs
     truth_check: TruthCheck | None = None  # replay with an emulator log: estimate vs truth
+    reset_cause: str | None = None  # POWER_ON | EXTERNAL | BROWN_OUT | WATCHDOG (telemetry)
 
 
 @dataclass(frozen=True)

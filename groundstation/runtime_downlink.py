@@ -15,12 +15,20 @@ from groundstation.protocol.messages import (
     CommandAck,
     CommandKind,
     Heartbeat,
+    ResetCause,
     Telemetry,
     VehicleMode,
 )
 from groundstation.runtime_requests import OperatorRequests
 from groundstation.runtime_vehicle import LogRecord, VehicleState, autopilot_payload, raw_payload
 from groundstation.station import Mode
+
+# what the operator is told when a vehicle's telemetry reports a reset that was not a power-up
+RESET_CAUSE_EVENT: dict[ResetCause, tuple[str, str]] = {
+    ResetCause.WATCHDOG: ("error", "vehicle reset by its watchdog (the firmware hung)"),
+    ResetCause.BROWN_OUT: ("error", "vehicle reset by a brown-out (battery sag?)"),
+    ResetCause.EXTERNAL: ("warning", "vehicle reset by its reset pin (button, programmer, DTR)"),
+}
 
 
 class Downlink(OperatorRequests):
@@ -66,6 +74,11 @@ class Downlink(OperatorRequests):
             )
         )
         st = self.station(v.name)
+        if m.reset_cause is not ResetCause.POWER_ON and (
+            prev is None or prev.reset_cause is not m.reset_cause
+        ):  # once per (re)connection or vehicle restart: the cause is fixed for a boot
+            lvl, text = RESET_CAUSE_EVENT[m.reset_cause]
+            self.event(t, lvl, f"{v.name}: {text}", v.name)
         if prev is None:
             self.event(
                 t,

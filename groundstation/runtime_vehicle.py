@@ -143,6 +143,7 @@ def autopilot_payload(t: float, m: Telemetry) -> dict[str, Any]:
         "bytes_skipped": m.bytes_skipped,
         "last_seq": m.last_seq,
         "last_seq_t": m.last_seq_t,
+        "reset_cause": m.reset_cause.name,
     }
 
 
@@ -246,4 +247,5 @@ def vehicle_view(t: float, v: VehicleState, st: VehicleStation, baud: int) -> Ve
         reference_position=t3(st.reference_pos),
         setpoints_sent=not v.stale and v.connected(),
         schedule=schedule_view(t, st),
+        reset_cause=None if tl is None else tl.reset_cause.name,
     )

@@ -18,6 +18,7 @@ from groundstation.protocol.messages import (
     CommandKind,
     Failsafe,
     Heartbeat,
+    ResetCause,
     Setpoint,
     Telemetry,
     VehicleMode,
@@ -210,6 +211,43 @@ def test_a_restarted_vehicle_is_noticed() -> None:
     r.tlm(mode=VehicleMode.CALIBRATING, led_on=True, calibration_remaining_s=4.0)
     events = [e.message for e in r.core.drain()[0]]
     assert any("vehicle restarted" in m for m in events)
+
+
+def test_a_watchdog_reset_is_told_once_per_connection_and_after_a_restart() -> None:
+    r = Rig()
+    r.core.drain()
+    wd = ResetCause.WATCHDOG
+    for _ in range(5):
+        r.tlm(reset_cause=wd)
+    events = [e for e in r.core.drain()[0] if "reset by" in e.message]
+    assert [(e.level, e.message) for e in events] == [
+        ("error", "quad1: vehicle reset by its watchdog (the firmware hung)")
+    ]
+    (v,) = r.core.snapshot(r.t, 0.0, 0.0).vehicles
+    assert v.reset_cause == "WATCHDOG"
+    # the link drops and comes back: the vehicle's state is unknown again, so told again
+    r.core.on_link(r.t, "quad1", "lost", "unplugged")
+    r.core.on_link(r.t, "quad1", "connected", "test")
+    r.tlm(reset_cause=wd)
+    r.tlm(reset_cause=wd)
+    assert sum("watchdog" in e.message for e in r.core.drain()[0]) == 1
+    # the vehicle restarts (its clock goes back) after a brown-out
+    r.vt = 0.0
+    r.tlm(reset_cause=ResetCause.BROWN_OUT)
+    r.tlm(reset_cause=ResetCause.BROWN_OUT)
+    msgs = [e.message for e in r.core.drain()[0]]
+    assert sum("reset by" in m for m in msgs) == 1
+    assert "quad1: vehicle reset by a brown-out (battery sag?)" in msgs
+
+
+def test_a_power_on_boot_tells_nothing_and_shows_no_cause() -> None:
+    r = Rig()
+    r.core.drain()
+    for _ in range(3):
+        r.tlm()
+    assert not any("reset by" in e.message for e in r.core.drain()[0])
+    (v,) = r.core.snapshot(r.t, 0.0, 0.0).vehicles
+    assert v.reset_cause == "POWER_ON"
 
 
 @pytest.mark.parametrize("action", ["idle", "disarm"])

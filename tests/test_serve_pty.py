@@ -182,3 +182,39 @@ def test_calibration_arming_setpoints_garbage_and_failsafe_over_a_pty(
         assert s.channels[topic].count > 0, topic
     sock.close()
     assert not os.path.exists(Path(log).parent / "links" / "quad1")
+
+
+@pytest.mark.timeout(90)
+def test_serve_reset_cause_watchdog_reaches_the_operator_as_one_event(tmp_path: Path) -> None:
+    """`serve --reset-cause watchdog` boots as after a hang; the runtime (its own process,
+    over the pty) says so once, as an error, and the vehicle panel's view carries it."""
+    from groundstation.config import default_vehicles
+    from groundstation.emulate import Emulator, EmulatorOptions
+    from groundstation.flightscript import parse_script
+    from groundstation.headless import run_script
+    from groundstation.runtime import RuntimeOptions, RuntimeProcess
+    from groundstation.runtime_core import VehicleLink
+
+    emu = Emulator(EmulatorOptions(vehicles=1, calibration_s=1.0, log=tmp_path / "emu.mcap",
+                                   extra=["--reset-cause", "watchdog"]))  # fmt: skip
+    emu.start()
+    client = RuntimeProcess(
+        RuntimeOptions(
+            vehicles=default_vehicles(1),
+            links=tuple(VehicleLink(n, u) for n, u in emu.ports.items()),
+            mocap_url=emu.mocap_url,
+            log_path=str(tmp_path / "gs.mcap"),
+        )
+    )
+    script = "wait ready quad1 timeout=30\nsleep 1\n"
+    try:
+        res = run_script(parse_script(script, "reset"), client, emu, out=lambda _: None)
+    finally:
+        client.stop()
+        emu.close()
+    assert res.ok
+    resets = [e for e in res.events if "reset by" in e.message]
+    assert [(e.level, e.message) for e in resets] == [
+        ("error", "quad1: vehicle reset by its watchdog (the firmware hung)")
+    ]
+    assert res.snapshot is not None and res.snapshot.vehicles[0].reset_cause == "WATCHDOG"

@@ -31,6 +31,7 @@ from groundstation.tui.app import QuadlinkApp
 from groundstation.tui.scripted import ScriptedClient, link, snapshot, view
 from groundstation.tui.widgets.plots import BrailleChart
 from groundstation.tui.widgets.setpoint import SetpointEntry
+from groundstation.tui.widgets.vehicle_panel import vehicle_text
 
 pytestmark = pytest.mark.asyncio
 SIZE = (120, 40)
@@ -139,6 +140,22 @@ async def test_panels_show_link_vehicle_and_flight_in_ui_units() -> None:
         assert app.column("quad1").panel.has_class("-armed", "-selected")
         svg = app.export_screenshot()
         assert "KILL" in svg and "quad2" in svg
+
+
+async def test_the_vehicle_section_shows_a_reset_that_was_not_a_power_up() -> None:
+    v1 = view("quad1", reset_cause="WATCHDOG")
+    v2 = view("quad2", link=link(url="/dev/pts/8"), reset_cause="POWER_ON")
+    app = QuadlinkApp(ScriptedClient([snapshot(1.0, v1, v2)]), clock=lambda: 100.0)
+    async with app.run_test(size=SIZE) as pilot:
+        await settle(pilot)
+        text = screen_text(app)
+        assert text.count("last reset: ") == 1 and "last reset: WATCHDOG" in text
+    t = vehicle_text(view(reset_cause="BROWN_OUT"))
+    assert "last reset: BROWN-OUT" in t.plain
+    assert any(
+        t.plain[sp.start : sp.end] == "BROWN-OUT" and sp.style == "bold red" for sp in t.spans
+    )
+    assert "last reset" not in vehicle_text(view()).plain  # no telemetry cause: nothing
 
 
 async def test_set_point_is_staged_until_update_then_sent_in_si() -> None:

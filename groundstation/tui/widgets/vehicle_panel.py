@@ -79,6 +79,14 @@ def link_text(
     return t
 
 
+# a reset that was not a power-up: the firmware hung (watchdog) or the supply sagged (brown-out)
+RESET_CAUSE_STYLE = {
+    "WATCHDOG": ("WATCHDOG", "bold red"),
+    "BROWN_OUT": ("BROWN-OUT", "bold red"),
+    "EXTERNAL": ("EXTERNAL", "bold yellow"),
+}
+
+
 def vehicle_text(v: VehicleView) -> Text:
     t = Text("VEHICLE ", "bold")
     mode = v.vehicle_mode
@@ -109,6 +117,10 @@ def vehicle_text(v: VehicleView) -> Text:
         t.append(f"  {sc.schedule}:", "dim")
         t.append(f"{sc.stage}", "bold cyan")
         t.append(f" {sc.in_stage_s:.1f} s", "dim")
+    if v.reset_cause is not None and v.reset_cause.upper() != "POWER_ON":
+        label, style = RESET_CAUSE_STYLE.get(v.reset_cause.upper(), (v.reset_cause, "bold red"))
+        t.append("\n  ")
+        t.append_text(kv("last reset: ", label, style))
     return t
 
 
