@@ -181,3 +181,17 @@ def test_a_broken_boot_hook_is_caught(name: str, tmp_path: Path) -> None:
         assert all(b["cause"] == WDRF and "survived_us" not in b for b in boots[2:]), boots
     else:  # the chain completes, but a stale cause is read after the first jump
         assert boots[1]["cause"] == PORF and boots[0]["mcusr_now"] == PORF, boots
+
+
+def test_the_reset_cause_telemetry_reports_on_the_avr_build(boots: list[dict[str, int]]) -> None:
+    """`reset_code_of` (board/watchdog.h) as compiled for the ATmega2560: what each boot of the
+    chain reports (QL_RESET_*: 0 power-on, 1 external, 2 brown-out, 3 watchdog), and the
+    flag combinations a real chip can show."""
+    assert [b["code"] for b in boots] == [0, 0, 3, 0]  # power-on, jump, watchdog, jump
+    b = boots[0]
+    # a power-up explains the rest: with the brown-out detector fused on the rising supply
+    # sets BORF too, which must not read as a brown-out on every power-up
+    assert b["code_por_bor"] == 0 and b["code_por_ext"] == 0
+    assert b["code_wd_bor"] == 3  # the watchdog is the more telling
+    assert b["code_bor"] == 2 and b["code_bor_ext"] == 2
+    assert b["code_ext"] == 1 and b["code_jtag"] == 0

@@ -100,6 +100,16 @@ int main(void) {
     kv("boot", rec.boots);
     kv("phase", rec.phase);
     kv("cause", cause);
+    kv("code", reset_cause_code()); /* what telemetry reports (QL_RESET_*) */
+    if (rec.boots == 1) {           /* the mapping of flag combinations, on the AVR build */
+        kv("code_por_bor", reset_code_of(_BV(PORF) | _BV(BORF)));
+        kv("code_por_ext", reset_code_of(_BV(PORF) | _BV(EXTRF)));
+        kv("code_wd_bor", reset_code_of(_BV(WDRF) | _BV(BORF)));
+        kv("code_bor", reset_code_of(_BV(BORF)));
+        kv("code_bor_ext", reset_code_of(_BV(BORF) | _BV(EXTRF)));
+        kv("code_ext", reset_code_of(_BV(EXTRF)));
+        kv("code_jtag", reset_code_of(_BV(JTRF)));
+    }
     kv("mcusr_now", MCUSR); /* ql_wdt_init3 cleared it */
     kv("wdtcsr_boot", wd);  /* before ql_wdt_init3 */
     kv("wdtcsr_now", WDTCSR);

@@ -48,15 +48,18 @@ static inline void wdt_kick(void) { wdt_reset(); }
 uint8_t reset_cause(void);
 static inline bool reset_by_watchdog(void) { return (reset_cause() & _BV(WDRF)) != 0; }
 /* The cause telemetry reports (QL_RESET_*, core/ql_protocol_gen.h; flags bits 3-4). Several
- * MCUSR bits can be set at once (flags accumulate until cleared, and this code clears them at
- * every boot), so the most telling wins: WDRF (the firmware hung) > BORF (the supply sagged)
- * > EXTRF (the reset pin) > PORF. JTRF alone and no bit at all (a jump to 0) report power-on. */
-static inline uint8_t reset_cause_code(void) {
-    const uint8_t r = reset_cause();
+ * MCUSR bits can be set at once (this code clears them at every boot, so they are this
+ * reset's): a power-up explains the others (with the brown-out detector fused on, Vcc ramping
+ * up through its level sets BORF as well as PORF; a reset pin held during it sets EXTRF), so
+ * PORF wins; then WDRF (the firmware hung) > BORF (the supply sagged, not to zero) > EXTRF
+ * (the reset pin). JTRF alone and no bit at all (a jump to 0) report power-on. */
+static inline uint8_t reset_code_of(uint8_t r) {
+    if (r & _BV(PORF)) return QL_RESET_POWER_ON;
     if (r & _BV(WDRF)) return QL_RESET_WATCHDOG;
     if (r & _BV(BORF)) return QL_RESET_BROWN_OUT;
     if (r & _BV(EXTRF)) return QL_RESET_EXTERNAL;
     return QL_RESET_POWER_ON;
 }
+static inline uint8_t reset_cause_code(void) { return reset_code_of(reset_cause()); }
 
 #endif
