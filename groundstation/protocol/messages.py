@@ -87,8 +87,9 @@ class Failsafe(enum.IntEnum):
 class ResetCause(enum.IntEnum):
     """Why the vehicle's MCU last reset (the boot telemetry reports on), from its MCUSR bits.
 
-    When several bits are set the firmware reports the most telling one: WATCHDOG > BROWN_OUT
-    > EXTERNAL > POWER_ON (a restart with no bit set, a jump to 0, reports POWER_ON).
+    When several bits are set the firmware reports (board/watchdog.h `reset_code_of`): POWER_ON
+    if the power-up flag is among them (a power-up sets the others on the way), else WATCHDOG >
+    BROWN_OUT > EXTERNAL; a restart with no bit set (a jump to 0) reports POWER_ON.
     """
 
     POWER_ON = 0  # power-up (or no reset flag at all)
