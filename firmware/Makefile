@@ -125,7 +125,7 @@ size: $(ELF)
 	      if (fl>fb || ram>rb) { print "FAIL: firmware over its size budget"; exit 1 } }'
 
 # ---------------------------------------------------------------- simavr cycle budget
-$(AVRDIR)/bench/%.o: bench/%.cpp $(CORE_HDR) board/esc.h board/apm26_pins.h | $(AVRDIR)/bench
+$(AVRDIR)/bench/%.o: bench/%.cpp bench/uart0.h $(CORE_HDR) board/esc.h board/apm26_pins.h | $(AVRDIR)/bench
 	@$(if $(V),:,echo '  CXX     $@')
 	$(Q)$(CXX) $(CXXFLAGS) -Werror -Icore -c $< -o $@
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from groundstation.cli import main
-from groundstation.mcaplog import read_messages, summary
+from groundstation.mcaplog import LoggedMessage, read_messages, summary
 from groundstation.mcaplog.clock import read_clock
 from groundstation.protocol.messages import Command, CommandKind, Telemetry
 from groundstation.protocol.parser import ground_decoder, vehicle_decoder
@@ -38,6 +38,17 @@ wait disarmed * timeout=5
 
 def _messages(path: Path, topic: str) -> list[tuple[float, dict]]:
     return [(m.log_time_ns / 1e9, m.data) for m in read_messages(path, [topic])]
+
+
+def _first_kill(messages: list[LoggedMessage], topic: str) -> float:
+    """When the first raw-bytes record of ``topic`` carrying a KILL command was logged [s]."""
+    return next(
+        m.log_time_ns / 1e9
+        for m in messages
+        if m.topic == topic
+        and any(isinstance(c, Command) and c.kind is CommandKind.KILL
+                for c in vehicle_decoder().feed(bytes.fromhex(m.data["hex"])))
+    )  # fmt: skip
 
 
 @pytest.mark.timeout(150)
@@ -113,22 +124,10 @@ def test_two_vehicles_fly_point_to_point_refuse_bad_set_points_and_kill_at_once(
     origins = [read_clock(p) for p in (log, emu_log)]
     assert all(o is not None for o in origins)
     timeline = Timeline.from_files([emu_log, log])
-    kill_tx = next(
-        m.log_time_ns / 1e9
-        for m in timeline.messages
-        if m.topic == "/quad2/serial/tx"
-        and any(isinstance(c, Command) and c.kind is CommandKind.KILL
-                for c in vehicle_decoder().feed(bytes.fromhex(m.data["hex"])))
-    )  # fmt: skip
+    kill_tx = _first_kill(timeline.messages, "/quad2/serial/tx")
     # the same frame as the emulator read it from its port (its log: world time; the station's
     # /quad2/serial/rx holds downlink frames, which the vehicle decoder does not take)
-    kill_rx = next(
-        m.log_time_ns / 1e9
-        for m in timeline.messages
-        if m.topic == "/quad2/serial/rx"
-        and any(isinstance(c, Command) and c.kind is CommandKind.KILL
-                for c in vehicle_decoder().feed(bytes.fromhex(m.data["hex"])))
-    )  # fmt: skip
+    kill_rx = _first_kill(timeline.messages, "/quad2/serial/rx")
     # one instant on both clocks: a pty hop and one 200 Hz tick apart (measured 3.6 ms), give or
     # take the emulator running behind its schedule; unaligned the logs were 0.17-0.5 s apart
     assert abs(kill_rx - kill_tx) < 0.05, kill_rx - kill_tx

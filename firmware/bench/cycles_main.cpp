@@ -14,6 +14,7 @@
 #include <avr/io.h>
 #include <avr/sleep.h>
 
+#include "uart0.h"
 #include "../board/esc.h"
 #include "../core/comms.h"
 #include "../core/crc16.h"
@@ -33,29 +34,6 @@ static uint32_t cycles(void) {
     return ((uint32_t)hi << 16) | lo;
 }
 
-static void putc0(char c) {
-    while (!(UCSR0A & _BV(UDRE0))) {
-    }
-    UDR0 = (uint8_t)c;
-}
-static void puts0(const char* s) {
-    while (*s) putc0(*s++);
-}
-static void putu(uint32_t v) {
-    char b[11];
-    uint8_t n = 0;
-    do {
-        b[n++] = (char)('0' + v % 10);
-        v /= 10;
-    } while (v);
-    while (n) putc0(b[--n]);
-}
-static void kv(const char* k, uint32_t v) {
-    putc0(' ');
-    puts0(k);
-    putc0('=');
-    putu(v);
-}
 static void kvs(const char* k, float x, float scale) { /* signed, x * scale rounded */
     float v = x * scale;
     int32_t q = (int32_t)(v < 0.0f ? v - 0.5f : v + 0.5f);

@@ -23,6 +23,7 @@
 #include <avr/sleep.h>
 
 #include "../board/watchdog.h"
+#include "uart0.h"
 
 #define MAGIC 0x5157u
 #define KICKS 100u
@@ -47,29 +48,6 @@ static uint8_t wdtcsr_at_boot __attribute__((section(".noinit")));
 extern "C" void wdt_test_init2(void) __attribute__((naked, used, section(".init2")));
 extern "C" void wdt_test_init2(void) { wdtcsr_at_boot = WDTCSR; }
 
-static void putc0(char c) {
-    while (!(UCSR0A & _BV(UDRE0))) {
-    }
-    UDR0 = (uint8_t)c;
-}
-static void puts0(const char* s) {
-    while (*s) putc0(*s++);
-}
-static void putu(uint32_t v) {
-    char b[11];
-    uint8_t n = 0;
-    do {
-        b[n++] = (char)('0' + v % 10);
-        v /= 10;
-    } while (v);
-    while (n) putc0(b[--n]);
-}
-static void kv(const char* k, uint32_t v) {
-    putc0(' ');
-    puts0(k);
-    putc0('=');
-    putu(v);
-}
 static void restart(void) { /* jump to the reset vector: no hardware reset, no MCUSR flag */
     puts0("\n");
     __builtin_avr_delay_cycles(20000);
