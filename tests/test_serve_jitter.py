@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-import firmware_emu.serve as serve_mod
+import firmware_emu.serve_rt as serve_mod
 from firmware_emu.serve import apply_scheduling, loop_report
 from firmware_emu.servelog import FLUSH_DEFER_MAX_S, FLUSH_SLACK_S, ServeLog
 from groundstation.bgfile import BackgroundFile
