@@ -499,3 +499,14 @@ async def test_edit_key_puts_the_keyboard_in_the_selected_vehicles_fields() -> N
         await settle(pilot)
         assert targets(client) == [SetTarget("quad2", (0.0, 0.0, 0.7), 0.0)]
         assert app.focused is None
+
+
+async def test_the_tracking_row_shows_a_ramp_or_aim_but_not_the_idle_default() -> None:
+    """In idle the station tracks nothing: its reference is a default (the origin), which the
+    demo showed as a bogus "tracking 0 0 0" under a parked vehicle's set point."""
+    from groundstation.tui.widgets.vehicle_panel import flight_text
+
+    kw = {"position_sp": (0.0, 1.5, 0.0), "reference_position": (0.0, 0.0, 0.0)}
+    assert "tracking" not in flight_text(view("quad2", station_mode="idle", **kw)).plain
+    landing = flight_text(view("quad2", station_mode="land", **kw)).plain
+    assert "tracking     0.00    0.00    0.00" in landing

@@ -146,7 +146,8 @@ def flight_text(v: VehicleView) -> Text:
         t.append("  NOT SENT", "bold white on red")
     t.append("\n")
     ref = v.reference_position
-    if ref is not None and math.dist(ref, v.position_sp) > 0.01:  # a landing ramp, a docking aim
+    # a landing ramp, a docking aim; in idle nothing is tracked (the reference is a default)
+    if ref is not None and v.station_mode != "idle" and math.dist(ref, v.position_sp) > 0.01:
         t.append("  tracking ", "dim")
         t.append(_row(ref, None)[:-7], "yellow")
         t.append("\n")
