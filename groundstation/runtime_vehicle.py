@@ -118,7 +118,9 @@ class VehicleState:
         return self.link_state == CONNECTED
 
     def mocap_age(self, t: float) -> float | None:
-        return None if self.last_frame_rx is None else t - self.last_frame_rx
+        """Seconds since the newest frame arrived, at ``t``; 0 for one that arrived after ``t``
+        (the tick's time is taken before the input that comes in during it)."""
+        return None if self.last_frame_rx is None else max(0.0, t - self.last_frame_rx)
 
     def height(self) -> float | None:
         return None if self.last_frame is None else self.last_frame.position[2]
@@ -232,7 +234,7 @@ def vehicle_view(t: float, v: VehicleState, st: VehicleStation, baud: int) -> Ve
         failsafe=None if tl is None else tl.failsafe.name,
         attitude_reported=None if tl is None else tl.attitude,
         pulses_us=None if tl is None else tuple(tl.pulses_us),
-        telemetry_age_s=None if v.telemetry_t is None else t - v.telemetry_t,
+        telemetry_age_s=None if v.telemetry_t is None else max(0.0, t - v.telemetry_t),
         position=None if f is None else t3(f.position),
         velocity=None if f is None else t3(st.filter.vel),
         yaw=None if f is None else f.yaw,

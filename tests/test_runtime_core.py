@@ -356,3 +356,17 @@ def test_v1_links_carry_set_points_only() -> None:
     r.core.tick(r.t + 0.05)
     data = r.core.take_output(r.t, "quad1")
     assert len(data) == 9 and data[-1] == 0xFF  # one thesis packet per tick
+
+
+def test_data_ages_are_never_negative() -> None:
+    """The loop takes the tick's time before the input that arrives during the tick, so a frame
+    can be newer than the snapshot's time: it is 0 s old then, not -0.001 s (the demo showed
+    "mocap -0.0 s")."""
+    r = Rig()
+    r.t = 1.0
+    r.mocap()
+    r.tlm()
+    (v,) = r.core.snapshot(0.999, 0.0, 0.0).vehicles
+    assert v.mocap_age_s == 0.0 and v.telemetry_age_s == 0.0
+    (v,) = r.core.snapshot(1.25, 0.0, 0.0).vehicles
+    assert v.mocap_age_s == pytest.approx(0.25) and v.telemetry_age_s == pytest.approx(0.25)
