@@ -8,7 +8,7 @@ v2 decoder) and timestamps the first frame of each new command (CLOCK_MONOTONIC 
 for all processes).
 
 Arm is the baseline, in the same run: an ordinary request, handled at once except in the
-guard before a tick (`runtime.INPUT_GUARD_S`, growing with the input handling seen lately),
+guard before a tick (`runtime_io.INPUT_GUARD_S`, growing with the input handling seen lately),
 where it waits for the tick. A kill (`runtime_requests.is_urgent`) is handled in the guard
 too. Prints latency p50/p99/max per kind and the ratios kill/arm.
 

@@ -34,9 +34,7 @@ from firmware_emu.scenarios import get_scenario
 from firmware_emu.serve_rt import (
     Port,
     StopFlag,
-    apply_scheduling,
     loop_report,
-    period_stats,
 )
 from firmware_emu.servelog import ServeLog
 from firmware_emu.sim_coupling import world_coupling
@@ -46,6 +44,7 @@ from firmware_emu.world import World, WorldConfig
 from firmware_emu.world_coupling import CouplingConfig
 from groundstation.mocap.mavlink import MocapEncoder
 from groundstation.protocol.messages import ResetCause
+from groundstation.runtime_loop import EMULATOR_RT_PRIORITY, apply_scheduling
 
 DEFAULT_MOCAP_PORT = 14560
 DEFAULT_LINK_DIR = Path("/tmp/quadlink-emu")
@@ -94,7 +93,7 @@ def coupling_for(opts: ServeOptions, names: list[str]) -> tuple[CouplingConfig |
 def serve(opts: ServeOptions) -> int:
     """Run until a signal (or ``duration_s``); returns the exit status."""
     try:  # first: the log's writer thread, started below, inherits it
-        scheduling = apply_scheduling(opts.scheduling)
+        scheduling = apply_scheduling(opts.scheduling, EMULATOR_RT_PRIORITY)
     except ValueError as e:
         print(f"firmware-emu: {e}", file=sys.stderr)
         return 2
@@ -261,9 +260,7 @@ __all__ = [
     "DEFAULT_LINK_DIR",
     "DEFAULT_MOCAP_PORT",
     "ServeOptions",
-    "apply_scheduling",
     "loop_report",
     "ns",
-    "period_stats",
     "serve",
 ]

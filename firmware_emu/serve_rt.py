@@ -1,5 +1,6 @@
-"""The operating-system side of `firmware-emu serve`: its serial ports (ptys or devices), the
-loop thread's scheduling class, and the loop's timing report. Split out of serve.py; the loop
+"""The operating-system side of `firmware-emu serve`: its serial ports (ptys or devices) and the
+loop's timing report (its scheduling class: `groundstation.runtime_loop.apply_scheduling`, at
+`EMULATOR_RT_PRIORITY`). Split out of serve.py; the loop
 itself stays there.
 """
 
@@ -85,29 +86,6 @@ class StopFlag:
         self.flag = True
 
 
-RT_PRIORITY = 10  # SCHED_FIFO priority of the loop (and of the log's writer thread)
-
-
-def apply_scheduling(policy: str, priority: int = RT_PRIORITY) -> str:
-    """Raise this thread's scheduling class as far as ``policy`` and privileges allow (threads
-    started afterwards inherit it); returns what was obtained: "fifo N", "nice N" or "normal"."""
-    if policy not in ("normal", "nice", "fifo"):
-        raise ValueError(f"scheduling must be normal, nice or fifo; got {policy!r}")
-    if policy == "fifo" and hasattr(os, "sched_setscheduler"):
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-            return f"fifo {priority}"
-        except OSError:
-            pass
-    if policy in ("fifo", "nice"):
-        try:
-            os.setpriority(os.PRIO_PROCESS, 0, -10)
-            return "nice -10"
-        except OSError:
-            pass
-    return "normal"
-
-
 LATE_S = 0.001  # a period off by more than this is a late tick in the report
 
 
@@ -143,9 +121,3 @@ def loop_report(
         c = np.asarray(cpu) * 1e3
         msg += f", tick CPU p99 {np.percentile(c, 99):.3f} max {c.max():.3f} ms"
     return msg
-
-
-def period_stats(ticks: list[float], dt: float) -> tuple[float, float]:
-    """(p50, p99) of |period − dt| [s] from tick timestamps [s]."""
-    err = np.abs(np.diff(np.asarray(ticks)) - dt)
-    return float(np.percentile(err, 50)), float(np.percentile(err, 99))

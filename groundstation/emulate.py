@@ -26,6 +26,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from groundstation.runtime_loop import EMULATOR_RT_PRIORITY
+
 DEFAULT_CALIBRATION_S = 5.0  # demos: the IMU's real 40 s settling shortened to 5 s
 
 
@@ -37,9 +39,6 @@ def free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
-
-
-EMULATOR_RT_PRIORITY = 10  # below the ground station's loop (20)
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec

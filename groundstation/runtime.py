@@ -16,11 +16,12 @@ never disturbs it:
     tick: core.tick(t) → set point frames → ports; resend/expire commands; reopen lost ports
     every 1/snapshot_hz: Snapshot → UI;  always: events and answers → UI, records → MCAP
 
-Timing: input is handled until a guard before a tick (`INPUT_GUARD_S`, or 1.5 × the longest
-recent handling); then the loop only sleeps (and spins the last `SPIN_S`), and the tick takes
-what arrived meanwhile first, so handling input does not delay the tick; only a kill
-(`is_urgent`) is handled in the guard too, at once (`runtime_io` says how). The process runs
-in a session of its own (its own autogroup: the drawing UI does not share its CPU share).
+Timing: input is handled until a guard before a tick (`runtime_io.INPUT_GUARD_S`, or 1.5 ×
+the longest recent handling); then the loop only sleeps (and spins the last
+`runtime_io.SPIN_S`), and the tick takes what arrived meanwhile first, so handling input does
+not delay the tick; only a kill (`is_urgent`) is handled in the guard too, at once
+(`runtime_io` says how). The process runs in a session of its own (its own autogroup: the
+drawing UI does not share its CPU share).
 `LoopTrace` blames each late tick on a cause (`RunSummary.trace`). The log file's
 chunk flush (zstd, ~1 s of data) is triggered only right after a tick, never just before
 one, and the file itself is written by a background thread (`bgfile`), so a disk that stalls
@@ -49,8 +50,8 @@ from groundstation.links import Link
 from groundstation.mcaplog import LogWriter
 from groundstation.mocap.udp import UdpMocapSource, open_mocap
 from groundstation.runtime_core import StationCore, VehicleLink, ns
-from groundstation.runtime_io import INPUT_GUARD_MAX, INPUT_GUARD_S, SPIN_S, RuntimeIO
-from groundstation.runtime_loop import RT_PRIORITY, LoopTrace, apply_scheduling
+from groundstation.runtime_io import RuntimeIO
+from groundstation.runtime_loop import LoopTrace, apply_scheduling
 from groundstation.runtime_proc import Outbox, RunSummary, RuntimeProcess
 from groundstation.runtime_stats import PeriodStats
 from groundstation.scenarios.pair import PairConfig
@@ -269,10 +270,6 @@ class Runtime(RuntimeIO):
 
 
 __all__ = [
-    "INPUT_GUARD_MAX",
-    "INPUT_GUARD_S",
-    "RT_PRIORITY",
-    "SPIN_S",
     "RunSummary",
     "Runtime",
     "RuntimeOptions",

@@ -33,11 +33,15 @@ CAUSES = ("work", "gc", "wakeup", "input", "spin")
 
 
 RT_PRIORITY = 20  # SCHED_FIFO priority of the runtime's loop thread (1…99)
+EMULATOR_RT_PRIORITY = 10  # `firmware-emu serve`'s loop (and its log writer): below the runtime
 
 
 def apply_scheduling(policy: str, priority: int = RT_PRIORITY) -> str:
     """Raise the calling thread's scheduling class as far as `policy` and privileges allow;
-    returns what was obtained ("fifo N", "nice N" or "normal")."""
+    returns what was obtained ("fifo N", "nice N" or "normal"). Threads started afterwards
+    inherit it."""
+    if policy not in ("normal", "nice", "fifo"):
+        raise ValueError(f"scheduling must be normal, nice or fifo; got {policy!r}")
     if policy == "fifo" and hasattr(os, "sched_setscheduler"):
         try:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))

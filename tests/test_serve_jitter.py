@@ -9,11 +9,12 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-import firmware_emu.serve_rt as serve_mod
-from firmware_emu.serve import apply_scheduling, loop_report
+import groundstation.runtime_loop as serve_mod
+from firmware_emu.serve import loop_report
 from firmware_emu.servelog import FLUSH_DEFER_MAX_S, FLUSH_SLACK_S, ServeLog
 from groundstation.bgfile import BackgroundFile
 from groundstation.mcaplog import read_messages
+from groundstation.runtime_loop import apply_scheduling
 
 DT = 0.005
 
