@@ -40,10 +40,9 @@ from typing import Any
 from textual._compositor import CompositorUpdate  # to encode updates as a terminal would
 
 from groundstation.bus import SetTarget, Snapshot, VehicleAction
-from groundstation.config import StationSettings, default_vehicles
+from groundstation.config import StationSettings
 from groundstation.emulate import Emulator, EmulatorOptions
-from groundstation.runtime import RunSummary, RuntimeOptions, RuntimeProcess
-from groundstation.runtime_core import VehicleLink
+from groundstation.runtime import RunSummary, RuntimeProcess
 from groundstation.tui import app as app_module
 from groundstation.tui.app import QuadlinkApp
 from groundstation.tui.widgets.plots import BrailleChart
@@ -178,12 +177,8 @@ async def case(rate: float, ui_mode: str, seconds: float, tmp: Path, sched: str)
         )
     )
     emu.start()
-    opts = RuntimeOptions(
-        vehicles=default_vehicles(2),
-        links=tuple(VehicleLink(n, u) for n, u in emu.ports.items()),
-        mocap_url=emu.mocap_url,
-        settings=StationSettings(rate_hz=rate, scheduling=sched),
-        log_path=str(tmp / f"gs-{tag}.mcap"),
+    opts = emu.runtime_options(
+        tmp / f"gs-{tag}.mcap", settings=StationSettings(rate_hz=rate, scheduling=sched)
     )
     client = RuntimeProcess(opts)
     ui = Ui(client, ui_mode)

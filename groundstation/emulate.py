@@ -23,9 +23,14 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
+from groundstation.config import default_vehicles
+from groundstation.runtime import RuntimeOptions
+from groundstation.runtime_core import VehicleLink
 from groundstation.runtime_loop import EMULATOR_RT_PRIORITY
 
 DEFAULT_CALIBRATION_S = 5.0  # demos: the IMU's real 40 s settling shortened to 5 s
@@ -96,6 +101,21 @@ class Emulator:
     @property
     def mocap_url(self) -> str:
         return f"udp://127.0.0.1:{self.opts.mocap_port}"
+
+    def runtime_options(
+        self, log_path: str | Path, *, ports: Mapping[str, str] | None = None, **more: Any
+    ) -> RuntimeOptions:
+        """A ground-station runtime for these vehicles: each one's default config, a link to
+        its port (or to ``ports[name]``, e.g. a relay in between), this motion capture;
+        ``more``: further `RuntimeOptions` fields (settings, pair, ...)."""
+        urls = {**self.ports, **(ports or {})}
+        return RuntimeOptions(
+            vehicles=default_vehicles(len(self.names)),
+            links=tuple(VehicleLink(n, urls[n]) for n in self.names),
+            mocap_url=self.mocap_url,
+            log_path=str(log_path),
+            **more,
+        )
 
     def command(self) -> list[str]:
         o = self.opts

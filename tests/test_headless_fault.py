@@ -20,13 +20,11 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.config import default_vehicles
 from groundstation.emulate import Emulator, EmulatorOptions, free_udp_port
 from groundstation.flightscript import parse_script
 from groundstation.headless import run_script
 from groundstation.mcaplog import read_messages, summary
-from groundstation.runtime import RuntimeOptions, RuntimeProcess
-from groundstation.runtime_core import VehicleLink
+from groundstation.runtime import RuntimeProcess
 
 RESTART = """
 wait ready quad1 timeout=30
@@ -49,17 +47,6 @@ wait landed quad1 timeout=15
 """
 
 
-def _runtime(emu_ports: dict[str, str], mocap: str, log: Path) -> RuntimeProcess:
-    return RuntimeProcess(
-        RuntimeOptions(
-            vehicles=default_vehicles(1),
-            links=tuple(VehicleLink(n, u) for n, u in emu_ports.items()),
-            mocap_url=mocap,
-            log_path=str(log),
-        )
-    )
-
-
 def _times(log: Path, topic: str) -> list[float]:
     return [m.log_time_ns / 1e9 for m in read_messages(log, [topic])]
 
@@ -73,7 +60,7 @@ def test_emulator_killed_mid_flight_and_restarted(tmp_path: Path) -> None:
     emu = Emulator(EmulatorOptions(vehicles=1, calibration_s=1.0, log=tmp_path / "emu.mcap"))
     emu.start()
     log = tmp_path / "gs.mcap"
-    client = _runtime(emu.ports, emu.mocap_url, log)
+    client = RuntimeProcess(emu.runtime_options(log))
     lines: list[str] = []
     try:
         res = run_script(parse_script(RESTART, "restart"), client, emu, out=lines.append)
@@ -217,7 +204,7 @@ def test_radio_outage_shows_the_vehicles_failsafe_stage_on_reconnect(tmp_path: P
     emu.start()
     relay = Relay(emu.ports["quad1"])
     log = tmp_path / "gs.mcap"
-    client = _runtime({"quad1": relay.url}, emu.mocap_url, log)
+    client = RuntimeProcess(emu.runtime_options(log, ports={"quad1": relay.url}))
     lines: list[str] = []
     try:
         res = run_script(parse_script(OUTAGE, "outage"), client, relay, out=lines.append)

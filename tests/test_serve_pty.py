@@ -188,24 +188,15 @@ def test_calibration_arming_setpoints_garbage_and_failsafe_over_a_pty(
 def test_serve_reset_cause_watchdog_reaches_the_operator_as_one_event(tmp_path: Path) -> None:
     """`serve --reset-cause watchdog` boots as after a hang; the runtime (its own process,
     over the pty) says so once, as an error, and the vehicle panel's view carries it."""
-    from groundstation.config import default_vehicles
     from groundstation.emulate import Emulator, EmulatorOptions
     from groundstation.flightscript import parse_script
     from groundstation.headless import run_script
-    from groundstation.runtime import RuntimeOptions, RuntimeProcess
-    from groundstation.runtime_core import VehicleLink
+    from groundstation.runtime import RuntimeProcess
 
     emu = Emulator(EmulatorOptions(vehicles=1, calibration_s=1.0, log=tmp_path / "emu.mcap",
                                    extra=["--reset-cause", "watchdog"]))  # fmt: skip
     emu.start()
-    client = RuntimeProcess(
-        RuntimeOptions(
-            vehicles=default_vehicles(1),
-            links=tuple(VehicleLink(n, u) for n, u in emu.ports.items()),
-            mocap_url=emu.mocap_url,
-            log_path=str(tmp_path / "gs.mcap"),
-        )
-    )
+    client = RuntimeProcess(emu.runtime_options(tmp_path / "gs.mcap"))
     script = "wait ready quad1 timeout=30\nsleep 1\n"
     try:
         res = run_script(parse_script(script, "reset"), client, emu, out=lambda _: None)

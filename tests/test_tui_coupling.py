@@ -17,10 +17,8 @@ from rich.text import Text
 from textual.widgets import Input, Static
 
 from groundstation.bus import SetTarget, VehicleAction, VehicleView
-from groundstation.config import default_vehicles
 from groundstation.emulate import Emulator, EmulatorOptions
-from groundstation.runtime import RuntimeOptions, RuntimeProcess
-from groundstation.runtime_core import VehicleLink
+from groundstation.runtime import RuntimeProcess
 from groundstation.scenarios.catalogue import DOCK
 from groundstation.scenarios.pair import PairConfig
 from groundstation.tui.app import QuadlinkApp
@@ -47,15 +45,7 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
     )
     emu.start()
     pair = PairConfig.parse("quad1:quad2")
-    client = RuntimeProcess(
-        RuntimeOptions(
-            vehicles=default_vehicles(2),
-            links=tuple(VehicleLink(n, u) for n, u in emu.ports.items()),
-            mocap_url=emu.mocap_url,
-            log_path=str(tmp_path / "gs.mcap"),
-            pair=pair,
-        )
-    )
+    client = RuntimeProcess(emu.runtime_options(tmp_path / "gs.mcap", pair=pair))
     try:
         app = QuadlinkApp(client, title="quadlink coupling test")
         async with app.run_test(size=SIZE) as pilot:

@@ -21,10 +21,8 @@ from textual.pilot import Pilot
 from textual.widgets import Input, Static
 
 from groundstation.bus import VehicleView
-from groundstation.config import default_vehicles
 from groundstation.emulate import Emulator, EmulatorOptions
-from groundstation.runtime import RuntimeOptions, RuntimeProcess
-from groundstation.runtime_core import VehicleLink
+from groundstation.runtime import RuntimeProcess
 from groundstation.tui.app import QuadlinkApp
 
 pytestmark = pytest.mark.asyncio
@@ -68,14 +66,7 @@ class Rig:
 async def rig(tmp_path: Path) -> AsyncIterator[Rig]:
     emu = Emulator(EmulatorOptions(vehicles=1, calibration_s=1.5, log=tmp_path / "emu.mcap"))
     emu.start()
-    client = RuntimeProcess(
-        RuntimeOptions(
-            vehicles=default_vehicles(1),
-            links=tuple(VehicleLink(n, u) for n, u in emu.ports.items()),
-            mocap_url=emu.mocap_url,
-            log_path=str(tmp_path / "gs.mcap"),
-        )
-    )
+    client = RuntimeProcess(emu.runtime_options(tmp_path / "gs.mcap"))
     try:
         app = QuadlinkApp(client, title="quadlink test")
         async with app.run_test(size=SIZE) as pilot:
