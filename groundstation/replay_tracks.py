@@ -11,20 +11,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from typing import Any
 
 from groundstation.bus import TruthCheck
 from groundstation.mcaplog import LoggedMessage
+from groundstation.mcaplog.payloads import timestamp_s
 from groundstation.replay_fold import xyz
 from groundstation.replay_truth import WINDOW_S, Series, Tracks, clock_offset
-
-
-def _stamp(d: dict[str, Any], t_log: float) -> float:
-    """A mocap pose's capture time on the station's clock (its header), else its log time."""
-    ts = d.get("timestamp")
-    if isinstance(ts, dict) and "sec" in ts:
-        return float(ts["sec"]) + float(ts.get("nsec", 0)) * 1e-9
-    return t_log
 
 
 def truth_tracks(
@@ -48,7 +40,8 @@ def truth_tracks(
         elif parts[2] == "station":
             row = xyz(d["position_estimate"]) + xyz(d["velocity_estimate"])
         else:
-            t, row = _stamp(d, t), xyz(d["pose"]["position"])
+            stamp = timestamp_s(d.get("timestamp"))  # its capture time on the station's clock
+            t, row = (t if stamp is None else stamp), xyz(d["pose"]["position"])
         cols.setdefault((parts[1], parts[2]), []).append((t, row))
     out: dict[str, Tracks] = {}
     for name in vehicles:

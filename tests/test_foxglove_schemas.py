@@ -81,3 +81,15 @@ def test_written_file_declares_jsonschema_and_payloads_validate(tmp_path: Path) 
         for schema, _, msg in r.iter_messages():
             assert schema is not None
             jsonschema.validate(json.loads(msg.data), json.loads(schema.data))
+
+
+def test_foxglove_time_written_and_read_back() -> None:
+    from groundstation.mcaplog.payloads import timestamp, timestamp_s
+
+    for t_ns in (0, 1, 999_999_999, 1_000_000_000, 12_345_678_901_234):
+        stamp = timestamp(t_ns)
+        assert 0 <= stamp["nsec"] < 1_000_000_000
+        assert timestamp_s(stamp) == pytest.approx(t_ns / 1e9, abs=1e-9)
+    pose = pose_in_frame(2_500_000_000, (0.0, 0.0, 1.0), 0.0, 0.0, 0.0)
+    assert timestamp_s(pose["timestamp"]) == 2.5
+    assert timestamp_s(None) is None and timestamp_s({"nsec": 5}) is None

@@ -42,6 +42,13 @@ def timestamp(t_ns: int) -> dict[str, int]:
     return {"sec": sec, "nsec": nsec}
 
 
+def timestamp_s(stamp: object) -> float | None:
+    """Seconds from a Foxglove time written by `timestamp` (None if it is not one)."""
+    if not isinstance(stamp, dict) or "sec" not in stamp:
+        return None
+    return float(stamp["sec"]) + float(stamp.get("nsec", 0)) * 1e-9
+
+
 def _floats(v: Floats) -> list[float]:
     """The components as Python floats: one `tolist()` for a 1-D float array (the values
     `float(v[i])` would give), `float()` of each element otherwise."""
