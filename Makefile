@@ -4,24 +4,13 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
-CORES  := groundstation/control groundstation/protocol groundstation/station.py \
-          groundstation/estimation.py groundstation/mcaplog groundstation/bus.py \
-          groundstation/config.py groundstation/validation.py groundstation/runtime_stats.py \
-          groundstation/runtime_core.py groundstation/runtime_requests.py groundstation/runtime_downlink.py \
-          groundstation/runtime_vehicle.py groundstation/runtime_loop.py \
-          groundstation/flightscript.py groundstation/flightscript_runner.py \
-          groundstation/replay_truth.py groundstation/replay_fold.py groundstation/replay.py groundstation/replay_tracks.py \
-          firmware_emu/dynamics.py firmware_emu/vehicles.py firmware_emu/imu.py \
-          firmware_emu/autopilot.py firmware_emu/autopilot_calibration.py \
-          firmware_emu/autopilot_control.py firmware_emu/autopilot_params.py \
-          firmware_emu/autopilot_types.py firmware_emu/world.py firmware_emu/sim.py \
-          firmware_emu/scenarios firmware_emu/coupling.py firmware_emu/capture.py \
-          firmware_emu/aero.py firmware_emu/wake.py firmware_emu/impact.py \
-          firmware_emu/world_coupling.py firmware_emu/sim_coupling.py firmware_emu/rotations.py \
-          firmware_emu/sim_overrides.py \
-          firmware_emu/link_model.py firmware_emu/firmware.py firmware_emu/sim_link.py \
-          groundstation/fleet.py groundstation/station_types.py groundstation/scenarios \
-          firmware_emu/compare.py
+# Type-checked: every package whose modules decide (the cores) and the shells around them that
+# are typed; the TUI and the command lines are not (yet).
+CORES  := groundstation/protocol groundstation/control groundstation/station groundstation/mocap \
+          groundstation/mcaplog groundstation/scenarios groundstation/runtime groundstation/replay \
+          groundstation/headless groundstation/figures groundstation/bus.py \
+          firmware_emu/physics firmware_emu/coupling firmware_emu/autopilot firmware_emu/link \
+          firmware_emu/scenarios firmware_emu/sim firmware_emu/serve firmware_emu/regression
 
 .PHONY: demo sim test lint typecheck pytest bench clean venv firmware
 

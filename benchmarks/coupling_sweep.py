@@ -29,8 +29,9 @@ import numpy as np
 
 from firmware_emu.scenarios import get_scenario
 from firmware_emu.scenarios.base import ScenarioSpec
-from firmware_emu.scenarios.coupling import DOCK, LAUNCH, intercept, with_coupling
+from firmware_emu.scenarios.coupling import intercept, with_coupling
 from groundstation.control.schedule import GainSchedule
+from groundstation.scenarios.catalogue import DOCK, LAUNCH
 
 Variant = tuple[str, Callable[[], ScenarioSpec]]
 
@@ -105,7 +106,7 @@ def variants(quick: bool) -> list[Variant]:
 
 
 def _one(args: tuple[int, int, bool]) -> tuple[int, bool, list[str], float, float]:
-    from firmware_emu.sim import SimConfig, run_scenario
+    from firmware_emu.sim.runner import SimConfig, run_scenario
 
     row, seed, quick = args
     spec = variants(quick)[row][1]()

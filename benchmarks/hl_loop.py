@@ -40,9 +40,9 @@ from typing import Any
 from textual._compositor import CompositorUpdate  # to encode updates as a terminal would
 
 from groundstation.bus import SetTarget, Snapshot, VehicleAction
-from groundstation.config import StationSettings
-from groundstation.emulate import Emulator, EmulatorOptions
-from groundstation.runtime import RunSummary, RuntimeProcess
+from groundstation.runtime.emulator import Emulator, EmulatorOptions
+from groundstation.runtime.process import RunSummary, RuntimeProcess
+from groundstation.runtime.settings import RuntimeSettings
 from groundstation.tui import app as app_module
 from groundstation.tui.app import QuadlinkApp
 from groundstation.tui.widgets.plots import BrailleChart
@@ -178,7 +178,7 @@ async def case(rate: float, ui_mode: str, seconds: float, tmp: Path, sched: str)
     )
     emu.start()
     opts = emu.runtime_options(
-        tmp / f"gs-{tag}.mcap", settings=StationSettings(rate_hz=rate, scheduling=sched)
+        tmp / f"gs-{tag}.mcap", settings=RuntimeSettings(rate_hz=rate, scheduling=sched)
     )
     client = RuntimeProcess(opts)
     ui = Ui(client, ui_mode)

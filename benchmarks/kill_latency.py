@@ -29,12 +29,14 @@ from pathlib import Path
 import numpy as np
 
 from groundstation.bus import VehicleAction
-from groundstation.config import StationSettings, default_vehicles
 from groundstation.protocol.messages import Command, CommandKind
 from groundstation.protocol.parser import vehicle_decoder
-from groundstation.runtime import RuntimeOptions, RuntimeProcess
-from groundstation.runtime_core import VehicleLink
-from groundstation.runtime_loop import apply_scheduling
+from groundstation.runtime.loop import apply_scheduling
+from groundstation.runtime.process import RuntimeProcess
+from groundstation.runtime.settings import RuntimeSettings
+from groundstation.runtime.shell import RuntimeOptions
+from groundstation.runtime.vehicle import VehiclePort
+from groundstation.station.config import default_vehicles
 
 
 class PortReader(threading.Thread):
@@ -72,8 +74,8 @@ def run(seconds: float, rate_hz: float) -> dict[str, list[float]]:
         client = RuntimeProcess(
             RuntimeOptions(
                 vehicles=default_vehicles(1),
-                links=(VehicleLink("quad1", os.ttyname(slave)),),
-                settings=StationSettings(rate_hz=rate_hz),
+                links=(VehiclePort("quad1", os.ttyname(slave)),),
+                settings=RuntimeSettings(rate_hz=rate_hz),
                 log_path=str(Path(tmp) / "gs.mcap"),
             )
         )

@@ -27,12 +27,12 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Literal
 
-import firmware_emu.simlog
-from firmware_emu.dynamics import Plant
+import firmware_emu.sim.log
+from firmware_emu.physics.dynamics import Plant
+from firmware_emu.physics.vehicles import HORC250
 from firmware_emu.scenarios import get_scenario
-from firmware_emu.sim import SimConfig, run_scenario
-from firmware_emu.simlog import SimLog
-from firmware_emu.vehicles import HORC250
+from firmware_emu.sim.log import SimLog
+from firmware_emu.sim.runner import SimConfig, run_scenario
 from groundstation.mcaplog.writer import LogWriter
 
 LogMode = Literal["off", "old", "new"]  # no log / previous write path / current write path
@@ -56,12 +56,12 @@ def writer_backend(mode: LogMode) -> Iterator[None]:
     if mode != "old":
         yield
         return
-    saved = firmware_emu.simlog.LogWriter
-    firmware_emu.simlog.LogWriter = functools.partial(LogWriter, backend="mcap")  # type: ignore[misc,assignment]
+    saved = firmware_emu.sim.log.LogWriter
+    firmware_emu.sim.log.LogWriter = functools.partial(LogWriter, backend="mcap")  # type: ignore[misc,assignment]
     try:
         yield
     finally:
-        firmware_emu.simlog.LogWriter = saved  # type: ignore[misc]
+        firmware_emu.sim.log.LogWriter = saved  # type: ignore[misc]
 
 
 def scenario_speed(name: str, flight_s: float | None, mode: LogMode) -> tuple[float, float, int]:

@@ -24,10 +24,13 @@ from typing import Any, Literal
 from mcap.reader import make_reader
 from mcap.writer import CompressionType
 
-from groundstation.mcaplog import LogWriter, fastjson, pose_in_frame, read_messages, summary
-from groundstation.mcaplog import vehicle_state as vehicle_state_payload
+from groundstation.mcaplog import fastjson
+from groundstation.mcaplog.payloads import pose_in_frame
+from groundstation.mcaplog.payloads import vehicle_state as vehicle_state_payload
+from groundstation.mcaplog.reader import read_messages, summary
 from groundstation.mcaplog.records import McapRecordWriter
 from groundstation.mcaplog.recover import recover
+from groundstation.mcaplog.writer import LogWriter
 
 
 def write_log(path: Path, minutes: float, backend: Literal["fast", "mcap"] = "fast") -> int:

@@ -171,7 +171,7 @@ class RequestResult:
 class RuntimeClient:
     """What the UI holds: a handle on a runtime (usually in another process).
 
-    Implementations: `groundstation.runtime.RuntimeProcess` (live, a child process joined by a
+    Implementations: `groundstation.runtime.shell.RuntimeProcess` (live, a child process joined by a
     multiprocessing pipe) and, later, a log replayer. `poll()` never blocks.
     """
 

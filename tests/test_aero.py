@@ -7,11 +7,10 @@ import math
 
 import pytest
 
-from firmware_emu.aero import (
+from firmware_emu.coupling.aero import (
     TABLE_2_2_DISK_AREA_M2,
     TABLE_2_2_RHO,
     TABLE_2_2_THRUST_PER_ROTOR_N,
-    AeroError,
     air_density,
     coaxial_hover,
     coaxial_power_factor,
@@ -20,8 +19,8 @@ from firmware_emu.aero import (
     induced_velocity_climb,
     induced_velocity_hover,
 )
-from firmware_emu.vehicles import HORC250, G
-from firmware_emu.wake import (
+from firmware_emu.coupling.errors import AeroError
+from firmware_emu.coupling.wake import (
     HORC_PROP,
     disk_overlap_fraction,
     fixed_speed_thrust_ratio,
@@ -29,6 +28,7 @@ from firmware_emu.wake import (
     wake_thrust_factor,
     wake_thrust_factors,
 )
+from firmware_emu.physics.vehicles import HORC250, G
 
 KT = HORC250.k_thrust
 T_HOVER = HORC250.mass_kg * G / 4.0  # per rotor [N]

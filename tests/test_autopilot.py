@@ -10,16 +10,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from firmware_emu.autopilot import (
-    Autopilot,
-    AutopilotError,
-    AutopilotParams,
-    FailsafeStage,
-    Mode,
-    autopilot_params_for,
-)
-from firmware_emu.imu import Imu, ImuParams, ImuSample
-from firmware_emu.vehicles import HORC250, LUUKKONEN2011
+from firmware_emu.autopilot.autopilot import Autopilot
+from firmware_emu.autopilot.errors import AutopilotError
+from firmware_emu.autopilot.params import AutopilotParams, autopilot_params_for
+from firmware_emu.autopilot.types import AutopilotMode, FailsafeStage
+from firmware_emu.physics.imu import Imu, ImuParams, ImuSample
+from firmware_emu.physics.vehicles import HORC250, LUUKKONEN2011
 from groundstation.protocol.messages import Command, CommandAck, CommandKind, Setpoint
 
 DEG = math.pi / 180.0
@@ -41,7 +37,7 @@ def ready(delay: float = 0.1, **overrides: float) -> tuple[Autopilot, float]:
     ap = Autopilot(autopilot_params_for(HORC250, calibration_delay_s=delay, **overrides))
     t = 0.0
     k = 0
-    while ap.mode is Mode.CALIBRATING:
+    while ap.mode is AutopilotMode.CALIBRATING:
         t = k * DT
         ap.step(t, level(t))
         k += 1
@@ -60,7 +56,7 @@ def test_led_on_and_arming_refused_until_calibration_completes() -> None:
     ap = Autopilot(autopilot_params_for(HORC250))  # default: 40 s delay + 1 s window
     ap.step(10.0, level(10.0))
     st0 = ap.status(10.0)
-    assert st0.mode is Mode.CALIBRATING and st0.led_on and not st0.armed
+    assert st0.mode is AutopilotMode.CALIBRATING and st0.led_on and not st0.armed
     assert st0.calibration_remaining_s == pytest.approx(31.0)
     ack = ap.handle_command(10.0, Command(CommandKind.ARM, seq=7))
     assert not ack.accepted and ack.seq == 7
@@ -69,7 +65,7 @@ def test_led_on_and_arming_refused_until_calibration_completes() -> None:
     for k in range(2001, 8400):
         t = k * DT
         ap.step(t, level(t))
-        if t_done is None and ap.mode is Mode.DISARMED:
+        if t_done is None and ap.mode is AutopilotMode.DISARMED:
             t_done = t
     assert t_done is not None and 41.0 <= t_done < 41.0 + DT + 1e-9
     assert not ap.status(t_done).led_on
@@ -83,12 +79,12 @@ def test_arming_refused_with_thrust_above_idle() -> None:
     ap.handle_setpoint(t, sp(1300.0))
     ack = ap.handle_command(t, Command(CommandKind.ARM))
     assert not ack.accepted and "thrust 1300" in ack.reason and "1150" in ack.reason
-    assert ap.mode is Mode.DISARMED
+    assert ap.mode is AutopilotMode.DISARMED
     ap.handle_setpoint(t, sp(1151.0))
     assert not ap.handle_command(t, Command(CommandKind.ARM)).accepted
     ap.handle_setpoint(t, sp(1150.0))
     assert ap.handle_command(t, Command(CommandKind.ARM)).accepted
-    assert ap.mode is Mode.ARMED
+    assert ap.mode is AutopilotMode.ARMED
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -139,11 +135,11 @@ def test_calibrate_command_restarts_calibration_only_when_disarmed() -> None:
     ap.handle_command(t, Command(CommandKind.DISARM))
     assert ap.handle_command(t, Command(CommandKind.CALIBRATE)).accepted
     s = ap.status(t)
-    assert s.mode is Mode.CALIBRATING and s.led_on
+    assert s.mode is AutopilotMode.CALIBRATING and s.led_on
     assert s.calibration_remaining_s == pytest.approx(1.0)
     assert not ap.handle_command(t, Command(CommandKind.ARM)).accepted
     t1 = t
-    while ap.mode is Mode.CALIBRATING:
+    while ap.mode is AutopilotMode.CALIBRATING:
         t1 += DT
         ap.step(t1, level(t1, roll=0.02))  # the surface is now tilted 0.02 rad
     assert t1 - t == pytest.approx(1.0, abs=DT + 1e-9)
@@ -179,7 +175,7 @@ def test_both_failsafe_stages_fire_at_their_times_after_the_last_setpoint() -> N
     t2 = first_time(ap, t1, t + 3, lambda a: a.failsafe is FailsafeStage.MOTORS_OFF)
     assert t2 is not None and 2.0 - 1e-9 <= t2 - t_last < 2.0 + DT + 1e-9
     s = ap.status(t2)
-    assert s.mode is Mode.DISARMED and not s.armed
+    assert s.mode is AutopilotMode.DISARMED and not s.armed
     assert s.pulses_us == (1000.0,) * 4
     assert s.last_seq == 40 and s.last_seq_t == pytest.approx(t_last)
     # A setpoint does not re-arm; an ARM does, and clears the failsafe.
@@ -356,7 +352,7 @@ def test_armed_pulses_always_within_limits_and_integrators_bounded(cal, flight, 
     for vals in cal:  # calibrate on arbitrary readings too
         ap.step(t, ImuSample(t, *vals))
         t += DT
-    while ap.mode is Mode.CALIBRATING:
+    while ap.mode is AutopilotMode.CALIBRATING:
         ap.step(t, ImuSample(t, *cal[-1]))
         t += DT
     ap.handle_setpoint(t, sp(1100.0))
@@ -409,11 +405,11 @@ def test_feed_decodes_dispatches_and_returns_encoded_acks() -> None:
     s = ap.status(0.0)
     assert (s.setpoints_accepted, s.last_seq, s.unknown_messages) == (1, 2, 1)
     t = 0.0
-    while ap.mode is Mode.CALIBRATING:
+    while ap.mode is AutopilotMode.CALIBRATING:
         t += DT
         ap.step(t, level(t))
     assert ap.feed(t, b"C ARM 3\n") == [b"A ARM 3 1\n"]
-    assert ap.mode is Mode.ARMED
+    assert ap.mode is AutopilotMode.ARMED
     assert ap.feed(t, b"S 0 0 0 5000 0 4\nC KILL 5\n") == [b"A KILL 5 1\n"]
     s = ap.status(t)
     assert (s.setpoints_rejected, s.armed, s.last_seq) == (1, False, 2)

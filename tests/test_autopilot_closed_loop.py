@@ -12,10 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from firmware_emu.autopilot import Autopilot, FailsafeStage, Mode, autopilot_params_for
-from firmware_emu.dynamics import PHI, PSI, THETA, VZ, Plant, Z
-from firmware_emu.imu import Imu, ImuParams
-from firmware_emu.vehicles import HORC250, LUUKKONEN2011, VehicleParams
+from firmware_emu.autopilot.autopilot import Autopilot
+from firmware_emu.autopilot.params import autopilot_params_for
+from firmware_emu.autopilot.types import AutopilotMode, FailsafeStage
+from firmware_emu.physics.dynamics import PHI, PSI, THETA, VZ, Plant, Z
+from firmware_emu.physics.imu import Imu, ImuParams
+from firmware_emu.physics.vehicles import HORC250, LUUKKONEN2011, VehicleParams
 from groundstation.protocol.messages import Command, CommandKind, Setpoint
 
 DEG = math.pi / 180.0
@@ -53,7 +55,7 @@ def fly(
     plant = Plant(vehicle, Plant.hover_state(vehicle, z=1.0))
     plant.m_ext = np.array(m_ext)
     t, k = 0.0, 0
-    while ap.mode is Mode.CALIBRATING:  # the vehicle sits still, as on a flat surface
+    while ap.mode is AutopilotMode.CALIBRATING:  # the vehicle sits still, as on a flat surface
         t = k * DT
         ap.step(t, imu.sample(t, plant.state))
         k += 1

@@ -11,18 +11,18 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from firmware_emu.capture import CaptureResult, RigidState, attempt_capture
-from firmware_emu.coupling import (
+from firmware_emu.coupling.body import (
     DEFAULT_ASSEMBLY,
     CouplingAssembly,
-    CouplingError,
     assembly_arm_m,
     couple_bodies,
     with_assembly,
 )
-from firmware_emu.impact import BodyMotion, inelastic_capture
-from firmware_emu.rotations import rot_z, rotation_zyx
-from firmware_emu.vehicles import HORC250, VEHICLES
+from firmware_emu.coupling.capture import CaptureResult, RigidState, attempt_capture
+from firmware_emu.coupling.errors import CouplingError
+from firmware_emu.coupling.impact import BodyMotion, inelastic_capture
+from firmware_emu.physics.rotations import rot_z, rotation_zyx
+from firmware_emu.physics.vehicles import HORC250, VEHICLES
 
 OFFSET = 0.15
 FLY = with_assembly(HORC250)  # what each vehicle of the pair flies as (0.57 kg)

@@ -10,20 +10,21 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from firmware_emu.capture import RigidState, attempt_capture
-from firmware_emu.coupling import DEFAULT_ASSEMBLY, CouplingError, assembly_arm_m, with_assembly
-from firmware_emu.impact import BodyMotion
-from firmware_emu.imu import ImuParams
-from firmware_emu.rotations import rotation_zyx
-from firmware_emu.vehicles import HORC250
-from firmware_emu.world import World, WorldConfig
-from firmware_emu.world_coupling import (
+from firmware_emu.coupling.body import DEFAULT_ASSEMBLY, assembly_arm_m, with_assembly
+from firmware_emu.coupling.capture import RigidState, attempt_capture
+from firmware_emu.coupling.errors import CouplingError
+from firmware_emu.coupling.impact import BodyMotion
+from firmware_emu.coupling.mechanics import (
     CaptureEvent,
     CoupledPair,
     CouplingConfig,
     check_coupling_inertia,
     couple,
 )
+from firmware_emu.physics.imu import ImuParams
+from firmware_emu.physics.rotations import rotation_zyx
+from firmware_emu.physics.vehicles import HORC250
+from firmware_emu.sim.world import World, WorldConfig
 
 BARE = HORC250.with_drag((0.0, 0.0, 0.0))  # no drag: only gravity acts from outside
 FLY = with_assembly(BARE)
@@ -226,7 +227,7 @@ def test_check_coupling_inertia_fails_fast_for_an_asymmetric_lower_only() -> Non
 
 
 def test_a_world_with_a_pair_the_plant_cannot_couple_fails_before_flight() -> None:
-    from firmware_emu.world import World
+    from firmware_emu.sim.world import World
 
     asym = replace(HORC250, inertia_kg_m2=(2e-3, 1e-3, 3e-3))
     world = World(coupling=CouplingConfig("upper", "lower"))

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from groundstation.mcaplog import SCHEMAS
+from groundstation.mcaplog.schemas.registry import SCHEMAS
 
 BIN = Path(sys.executable).parent
 

@@ -9,21 +9,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from groundstation.control import (
-    ControlError,
-    HighLevelController,
-    HLParams,
-    Limits,
-    PDGains,
-    ThrustMap,
-    apply_limits,
-    body_to_imu,
-    imu_to_body,
-    invert_small_angle,
-    pd_acceleration,
-    wrap_angle,
-)
-from groundstation.control.inversion import AttitudeThrust
+from groundstation.control.errors import ControlError
+from groundstation.control.frames import body_to_imu, imu_to_body, wrap_angle
+from groundstation.control.highlevel import HighLevelController, HLParams
+from groundstation.control.inversion import AttitudeThrust, invert_small_angle
+from groundstation.control.limits import Limits, apply_limits
+from groundstation.control.pd import PDGains, pd_acceleration
+from groundstation.control.thrust_map import ThrustMap
 from groundstation.protocol.messages import Setpoint
 
 G = 9.81

@@ -8,24 +8,23 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from firmware_emu.capture import (
+from firmware_emu.coupling.body import (
+    DEFAULT_ASSEMBLY,
+    CouplingAssembly,
+    couple_bodies,
+    gravity_moment_about,
+    thesis_offset_moment,
+)
+from firmware_emu.coupling.capture import (
     CaptureFailure,
     RigidState,
     attempt_capture,
-    capture_disturbance,
     capture_envelope,
-    momentum_transfer,
 )
-from firmware_emu.coupling import (
-    DEFAULT_ASSEMBLY,
-    CouplingAssembly,
-    CouplingError,
-    couple_bodies,
-    gravity_moment_about,
-    rot_z,
-    thesis_offset_moment,
-)
-from firmware_emu.vehicles import HORC250, LUUKKONEN2011, G, MotorModel
+from firmware_emu.coupling.errors import CouplingError
+from firmware_emu.coupling.impact import capture_disturbance, momentum_transfer
+from firmware_emu.physics.rotations import rot_z
+from firmware_emu.physics.vehicles import HORC250, LUUKKONEN2011, G, MotorModel
 
 M = HORC250.mass_kg  # 0.52
 MA = DEFAULT_ASSEMBLY.mass_kg  # 0.05

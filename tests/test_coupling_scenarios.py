@@ -19,10 +19,10 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from firmware_emu.capture import CaptureFailure
+from firmware_emu.coupling.capture import CaptureFailure
 from firmware_emu.scenarios import get_scenario
 from firmware_emu.scenarios.coupling import CALIBRATION_S, with_coupling
-from firmware_emu.sim import SimConfig, run_scenario
+from firmware_emu.sim.runner import SimConfig, run_scenario
 
 SEEDS = range(50)
 COUPLING = ("static-coupling", "intercept", "intercept-maneuver")

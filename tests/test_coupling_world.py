@@ -8,14 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from firmware_emu.capture import CaptureFailure
-from firmware_emu.coupling import DEFAULT_ASSEMBLY
-from firmware_emu.imu import ImuParams
-from firmware_emu.rotations import euler_zyx, rot_z, rotation_zyx
-from firmware_emu.vehicles import HORC250, G
-from firmware_emu.wake import wake_thrust_factors
-from firmware_emu.world import World, WorldConfig
-from firmware_emu.world_coupling import CouplingConfig, pair_wake_factors
+from firmware_emu.coupling.body import DEFAULT_ASSEMBLY
+from firmware_emu.coupling.capture import CaptureFailure
+from firmware_emu.coupling.mechanics import CouplingConfig, pair_wake_factors
+from firmware_emu.coupling.wake import wake_thrust_factors
+from firmware_emu.physics.imu import ImuParams
+from firmware_emu.physics.rotations import euler_zyx, rot_z, rotation_zyx
+from firmware_emu.physics.vehicles import HORC250, G
+from firmware_emu.sim.world import World, WorldConfig
 
 BARE = HORC250.with_drag((0.0, 0.0, 0.0))  # no drag: only gravity acts from outside
 M_GROUP = BARE.mass_kg + DEFAULT_ASSEMBLY.mass_kg  # 0.57 kg each, assembly included

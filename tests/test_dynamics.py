@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from firmware_emu.dynamics import (
+from firmware_emu.physics.dynamics import (
     N_RIGID,
     PHI,
     PSI,
@@ -19,8 +19,8 @@ from firmware_emu.dynamics import (
     simulate_reference,
     simulate_rk4,
 )
-from firmware_emu.profiles import luukkonen_omega_fn, luukkonen_profile
-from firmware_emu.vehicles import (
+from firmware_emu.physics.profiles import luukkonen_omega_fn, luukkonen_profile
+from firmware_emu.physics.vehicles import (
     HORC250,
     LUUKKONEN2011,
     LUUKKONEN_DRAG_KG_S,

@@ -1,5 +1,5 @@
 """Differential: the C firmware core (board comms + autopilot) against the twin
-(firmware_emu.firmware.Firmware + Autopilot), in lockstep over randomised flights.
+(firmware_emu.autopilot.comms.Firmware + Autopilot), in lockstep over randomised flights.
 
 Each scenario (firmware/host/fwdiff.py) boots both, streams the ground station's encoded
 frames through a UART-like byte trickle with bit errors and garbage, and runs the 200 Hz

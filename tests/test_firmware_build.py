@@ -79,8 +79,8 @@ def _bench_on_the_host() -> dict[str, float]:
     import struct
     from dataclasses import replace
 
-    from firmware_emu.autopilot_params import autopilot_params_for
-    from firmware_emu.vehicles import HORC250
+    from firmware_emu.autopilot.params import autopilot_params_for
+    from firmware_emu.physics.vehicles import HORC250
     from groundstation.protocol import v2
 
     rng = 12345
@@ -93,7 +93,7 @@ def _bench_on_the_host() -> dict[str, float]:
     params = replace(
         autopilot_params_for(HORC250), calibration_delay_s=0.02, calibration_window_s=0.02
     )
-    fw = qlcore.Firmware(params, "v2", 1000)
+    fw = qlcore.CoreFirmware(params, "v2", 1000)
     est = qlcore.Estimator(1.0)
     has_yaw = False
 

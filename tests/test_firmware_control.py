@@ -20,9 +20,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "firmware" / "ho
 
 import qlcore
 
-from firmware_emu.autopilot_control import AttitudeController
-from firmware_emu.autopilot_params import AutopilotParams, autopilot_params_for
-from firmware_emu.vehicles import HORC250, LUUKKONEN2011, Rotor, mixer_imu, x_rotors
+from firmware_emu.autopilot.control import AttitudeController
+from firmware_emu.autopilot.params import AutopilotParams, autopilot_params_for
+from firmware_emu.physics.vehicles import HORC250, LUUKKONEN2011, Rotor, mixer_imu, x_rotors
 
 PULSE_TOL_US = 2e-3
 INTEGRATOR_TOL_US = 1e-4

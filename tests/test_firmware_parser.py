@@ -50,7 +50,7 @@ def test_v2_uplink_streams_decode_identically_on_the_vehicle() -> None:
     streams = _v2_streams(
         fuzz.uplink_messages(np.random.default_rng(101), 2 * N_STREAMS), 102, N_STREAMS
     )
-    py, cc = vehicle_decoder(), qlcore.V2Decoder(VEHICLE_RECEIVES)
+    py, cc = vehicle_decoder(), qlcore.CoreV2Decoder(VEHICLE_RECEIVES)
     msgs = _run(py, cc, streams)
     assert len(streams) >= 10_000
     assert msgs >= N_STREAMS  # the intact frames came through (both sides, identically)
@@ -62,7 +62,7 @@ def test_v2_downlink_streams_decode_identically_on_the_ground() -> None:
     streams = _v2_streams(
         fuzz.downlink_messages(np.random.default_rng(201), 2 * N_STREAMS), 202, N_STREAMS
     )
-    py, cc = ground_decoder(), qlcore.V2Decoder(GROUND_RECEIVES)
+    py, cc = ground_decoder(), qlcore.CoreV2Decoder(GROUND_RECEIVES)
     assert _run(py, cc, streams) >= N_STREAMS
     assert len(streams) >= 10_000
 
@@ -70,7 +70,7 @@ def test_v2_downlink_streams_decode_identically_on_the_ground() -> None:
 def test_vehicle_decoder_on_downlink_traffic_counts_the_same_unexpected_ids() -> None:
     # the vehicle hearing the other side's frames: intact but unwanted, consumed, not re-scanned
     streams = _v2_streams(fuzz.downlink_messages(np.random.default_rng(301), 4000), 302, 2000)
-    py, cc = vehicle_decoder(), qlcore.V2Decoder(VEHICLE_RECEIVES)
+    py, cc = vehicle_decoder(), qlcore.CoreV2Decoder(VEHICLE_RECEIVES)
     _run(py, cc, streams)
     assert py.counters.unexpected_id > 500
 
@@ -78,7 +78,7 @@ def test_vehicle_decoder_on_downlink_traffic_counts_the_same_unexpected_ids() ->
 def test_v1_streams_decode_identically() -> None:
     frames, _ = fuzz.v1_frames(fuzz.setpoints(np.random.default_rng(401), 2 * N_STREAMS, 20.0))
     streams = list(fwdiff.fuzz_streams(frames, fuzz.corrupt, len(fuzz.CLASSES), 402))
-    py, cc = v1.V1Decoder(), qlcore.V1Decoder()
+    py, cc = v1.V1Decoder(), qlcore.CoreV1Decoder()
     assert _run(py, cc, streams) >= N_STREAMS
     assert len(streams) >= 10_000
     assert py.counters.implausible > 0  # the ambiguous end byte was exercised
@@ -90,7 +90,7 @@ def test_sync_rich_byte_soup_decodes_identically() -> None:
     streams = list(fwdiff.noise_streams(frames, 5000, 503))
     for accept in (None, VEHICLE_RECEIVES):
         py = V2Decoder(accept)
-        cc = qlcore.V2Decoder(accept)
+        cc = qlcore.CoreV2Decoder(accept)
         _run(py, cc, streams)
 
 
@@ -100,8 +100,8 @@ def test_sync_rich_byte_soup_decodes_identically() -> None:
 )
 def test_arbitrary_bytes_decode_identically(chunks: list[bytes], idle: list[bool]) -> None:
     flags = [i < len(idle) and idle[i] for i in range(len(chunks))]
-    fwdiff.compare_parsers(V2Decoder(), qlcore.V2Decoder(), fwdiff.Stream(chunks, flags))
-    fwdiff.compare_parsers(v1.V1Decoder(), qlcore.V1Decoder(), fwdiff.Stream(chunks, flags))
+    fwdiff.compare_parsers(V2Decoder(), qlcore.CoreV2Decoder(), fwdiff.Stream(chunks, flags))
+    fwdiff.compare_parsers(v1.V1Decoder(), qlcore.CoreV1Decoder(), fwdiff.Stream(chunks, flags))
 
 
 # ----------------------------------------------------------------------------- the detector works
@@ -110,11 +110,13 @@ def test_a_byte_flipped_in_the_c_sides_stream_only_is_caught() -> None:
     fed to the C decoder only. The differential comparison must flag it."""
     frames, _ = fuzz.v2_frames(fuzz.uplink_messages(np.random.default_rng(601), 40))
     stream = fwdiff.Stream([b"".join(frames[:10]), b"".join(frames[10:20])], [False, True])
-    fwdiff.compare_parsers(vehicle_decoder(), qlcore.V2Decoder(VEHICLE_RECEIVES), stream)  # agrees
+    fwdiff.compare_parsers(
+        vehicle_decoder(), qlcore.CoreV2Decoder(VEHICLE_RECEIVES), stream
+    )  # agrees
     flipped = stream.with_flipped_byte(1, len(frames[10]) + 5)  # inside frame 11's payload
     with pytest.raises(fwdiff.MismatchError, match="chunk 1"):
         fwdiff.compare_parsers(
-            vehicle_decoder(), qlcore.V2Decoder(VEHICLE_RECEIVES), stream, c_stream=flipped
+            vehicle_decoder(), qlcore.CoreV2Decoder(VEHICLE_RECEIVES), stream, c_stream=flipped
         )
 
 
@@ -122,7 +124,7 @@ def test_a_stricter_accept_set_on_one_side_is_caught() -> None:
     frames, _ = fuzz.v2_frames(fuzz.uplink_messages(np.random.default_rng(602), 200))
     stream = fwdiff.Stream([b"".join(frames)], [True])
     with pytest.raises(fwdiff.MismatchError):
-        fwdiff.compare_parsers(vehicle_decoder(), qlcore.V2Decoder([v2.MsgId.SETPOINT]), stream)
+        fwdiff.compare_parsers(vehicle_decoder(), qlcore.CoreV2Decoder([v2.MsgId.SETPOINT]), stream)
 
 
 # ----------------------------------------------------------------------------- encoding

@@ -20,9 +20,10 @@ import fwdiff
 import qlcore
 from test_protocol_reset_cause import telemetry, with_flags
 
-from firmware_emu.autopilot import Autopilot, autopilot_params_for
-from firmware_emu.firmware import Firmware, FirmwareConfig
-from firmware_emu.vehicles import HORC250
+from firmware_emu.autopilot.autopilot import Autopilot
+from firmware_emu.autopilot.comms import Firmware, FirmwareConfig
+from firmware_emu.autopilot.params import autopilot_params_for
+from firmware_emu.physics.vehicles import HORC250
 from groundstation.protocol import v2
 from groundstation.protocol.messages import ResetCause, Telemetry
 from groundstation.protocol.parser import GROUND_RECEIVES, ground_decoder
@@ -34,7 +35,7 @@ BOOT_US = 1_000_003  # the lockstep's convention: boot ≡ 3 (mod 10 µs), no ex
 def test_c_and_twin_encode_the_cause_bit_for_bit(cause: ResetCause) -> None:
     params = autopilot_params_for(HORC250)
     py = Firmware(Autopilot(params, t_boot=BOOT_US / 1e6), FirmwareConfig(reset_cause=cause))
-    cc = qlcore.Firmware(params, "v2", BOOT_US, reset_cause=int(cause))
+    cc = qlcore.CoreFirmware(params, "v2", BOOT_US, reset_cause=int(cause))
     sent = b""
     for k in range(25):  # telemetry at 10 Hz from boot, a heartbeat each second
         t_us = BOOT_US + 7 + k * 100_000
@@ -56,7 +57,7 @@ def test_the_lockstep_catches_a_cause_set_on_one_side_only() -> None:
     """The comparison is not vacuous: the twin boots power-on, the C side after a brown-out."""
     params = autopilot_params_for(HORC250)
     py = Firmware(Autopilot(params, t_boot=BOOT_US / 1e6), FirmwareConfig())
-    cc = qlcore.Firmware(params, "v2", BOOT_US, reset_cause=int(ResetCause.BROWN_OUT))
+    cc = qlcore.CoreFirmware(params, "v2", BOOT_US, reset_cause=int(ResetCause.BROWN_OUT))
     rep = fwdiff.Report()
     m_py = list(ground_decoder().feed(py.outgoing((BOOT_US + 7) / 1e6)))
     m_c = list(ground_decoder().feed(cc.outgoing(BOOT_US + 7)))
@@ -65,7 +66,7 @@ def test_the_lockstep_catches_a_cause_set_on_one_side_only() -> None:
 
 
 def test_an_out_of_range_cause_set_in_c_is_sent_as_power_on() -> None:
-    cc = qlcore.Firmware(autopilot_params_for(HORC250), "v2", BOOT_US, reset_cause=7)
+    cc = qlcore.CoreFirmware(autopilot_params_for(HORC250), "v2", BOOT_US, reset_cause=7)
     (m, _hb) = ground_decoder().feed(cc.outgoing(BOOT_US + 7))
     assert isinstance(m, Telemetry) and m.reset_cause is ResetCause.POWER_ON
 
@@ -74,7 +75,7 @@ def test_the_c_decoder_agrees_on_every_flags_byte() -> None:
     frame = v2.encode(telemetry(reset_cause=ResetCause.EXTERNAL))
     for flags in range(256):
         data = with_flags(frame, flags)
-        py, cc = ground_decoder(), qlcore.V2Decoder(GROUND_RECEIVES)
+        py, cc = ground_decoder(), qlcore.CoreV2Decoder(GROUND_RECEIVES)
         got_py, got_c = list(py.feed(data)), list(cc.feed(data))
         assert got_py == got_c, hex(flags)
         assert py.counters == cc.counters, hex(flags)

@@ -8,12 +8,13 @@ as 0.49999999999999… in about 45 % of the cases: the twin's failsafe then star
 
 Fix for the twin (lead): compare times with a tolerance, as Firmware.outgoing already does
 (``t >= self._next_tlm - 1e-9``):
-- firmware_emu/autopilot.py, Autopilot._update_failsafe: ``silent >= pr.failsafe_off_after_s``
+- firmware_emu/autopilot/autopilot.py, Autopilot._update_failsafe: ``silent >=
+pr.failsafe_off_after_s``
   -> ``silent >= pr.failsafe_off_after_s - _TIME_EPS_S`` and likewise for
   ``failsafe_descend_after_s``, with a module constant ``_TIME_EPS_S = 1e-9``;
-- firmware_emu/autopilot_calibration.py, Calibration.add: ``t < self.start_s`` ->
+- firmware_emu/autopilot/calibration.py, Calibration.add: ``t < self.start_s`` ->
   ``t < self.start_s - 1e-9`` and ``t < self.end_s`` -> ``t < self.end_s - 1e-9``;
-- optionally firmware_emu/world.py, World.step: ``self.t = t + dt`` -> ``self.t = self._k * dt``
+- optionally firmware_emu/sim/world.py, World.step: ``self.t = t + dt`` -> ``self.t = self._k * dt``
   after incrementing ``_k`` (no accumulated drift at all).
 The test below failed before the fix (it was a strict xfail) and passes with it.
 """
@@ -27,10 +28,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "firmware" / "ho
 
 import qlcore
 
-from firmware_emu.autopilot import Autopilot, FailsafeStage, Mode
-from firmware_emu.autopilot_params import autopilot_params_for
-from firmware_emu.imu import ImuSample
-from firmware_emu.vehicles import HORC250
+from firmware_emu.autopilot.autopilot import Autopilot
+from firmware_emu.autopilot.params import autopilot_params_for
+from firmware_emu.autopilot.types import AutopilotMode, FailsafeStage
+from firmware_emu.physics.imu import ImuSample
+from firmware_emu.physics.vehicles import HORC250
 from groundstation.protocol.messages import Command, CommandKind, Setpoint
 
 PARAMS = autopilot_params_for(HORC250, calibration_delay_s=0.1, calibration_window_s=0.1)
@@ -61,13 +63,13 @@ def twin_failsafe_ticks(k_last: int, ts: list[float]) -> tuple[int, int]:
             descend = k
         if off < 0 and ap.failsafe is FailsafeStage.MOTORS_OFF:
             off = k
-            assert ap.mode is Mode.DISARMED
+            assert ap.mode is AutopilotMode.DISARMED
             break
     return descend, off
 
 
 def c_failsafe_ticks(k_last: int, n: int) -> tuple[int, int]:
-    fw = qlcore.Firmware(PARAMS, "v2", 0)
+    fw = qlcore.CoreFirmware(PARAMS, "v2", 0)
     descend = off = -1
     for k in range(n + 1):
         t_us = k * 5000

@@ -16,8 +16,9 @@ from groundstation.bus import (
     VehicleAction,
     VehicleView,
 )
-from groundstation.flightscript import ScriptError, load_script, parse_script
-from groundstation.flightscript_runner import EmulatorAction, ScriptRunner
+from groundstation.headless.errors import ScriptError
+from groundstation.headless.runner import EmulatorAction, ScriptRunner
+from groundstation.headless.script import load_script, parse_script
 
 LINK = LinkView("loop://", "connected", "v2", 10, 20, 0, 0, 0.03, 0.04, 400, 400, 1920)
 VIEW = VehicleView(

@@ -11,9 +11,10 @@ import pytest
 from mcap.reader import make_reader
 from test_mcaplog import SAMPLES  # tests/ is on sys.path (rootdir-relative imports)
 
-from groundstation.mcaplog import LogWriter, log_message, pose_in_frame
-from groundstation.mcaplog.schemas import SCHEMAS, schema_bytes
+from groundstation.mcaplog.payloads import log_message, pose_in_frame
+from groundstation.mcaplog.schemas.registry import SCHEMAS, schema_bytes
 from groundstation.mcaplog.topics import GLOBAL_TOPICS, VEHICLE_STREAMS
+from groundstation.mcaplog.writer import LogWriter
 
 # Foxglove's message definitions (docs.foxglove.dev/docs/visualization/message-schemas):
 # the fields a panel needs, nested.

@@ -20,11 +20,11 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.emulate import Emulator, EmulatorOptions, free_udp_port
-from groundstation.flightscript import parse_script
-from groundstation.headless import run_script
-from groundstation.mcaplog import read_messages, summary
-from groundstation.runtime import RuntimeProcess
+from groundstation.headless.run import run_script
+from groundstation.headless.script import parse_script
+from groundstation.mcaplog.reader import read_messages, summary
+from groundstation.runtime.emulator import Emulator, EmulatorOptions, free_udp_port
+from groundstation.runtime.process import RuntimeProcess
 
 RESTART = """
 wait ready quad1 timeout=30

@@ -9,12 +9,13 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.cli import main
-from groundstation.mcaplog import LoggedMessage, read_messages, summary
+from groundstation.cli.main import main
 from groundstation.mcaplog.clock import read_clock
+from groundstation.mcaplog.reader import LoggedMessage, read_messages, summary
 from groundstation.protocol.messages import Command, CommandKind, Telemetry
 from groundstation.protocol.parser import ground_decoder, vehicle_decoder
-from groundstation.replay import Timeline, truth_check
+from groundstation.replay.client import Timeline
+from groundstation.replay.tracks import truth_check
 
 SCRIPT = """
 wait ready * timeout=40

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import gc
 
-from groundstation.runtime_loop import LoopTrace
+from groundstation.runtime.loop import LoopTrace
 
 
 def period(

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from firmware_emu.imu import Imu, ImuParams
+from firmware_emu.physics.imu import Imu, ImuParams
 
 DEG = math.pi / 180.0
 DT = 1.0 / 200.0

@@ -8,32 +8,23 @@ import math
 import numpy as np
 import pytest
 
-from firmware_emu.sim_coupling import downwash_map
-from firmware_emu.vehicles import HORC250, G
-from firmware_emu.wake import wake_thrust_factors
+from firmware_emu.coupling.wake import wake_thrust_factors
+from firmware_emu.physics.vehicles import HORC250, G
+from firmware_emu.sim.coupling import downwash_map
 from groundstation.control.downwash import DownwashMap
 from groundstation.control.highlevel import HLParams
-from groundstation.control.intercept import (
-    Docking,
-    InterceptParams,
-    Phase,
-    intercept_acceleration,
-)
+from groundstation.control.intercept import Docking, InterceptParams, Phase, intercept_acceleration
 from groundstation.control.inversion import invert_small_angle
-from groundstation.control.joint import (
-    CouplingDetector,
-    JointParams,
-    brake_setpoint,
-    joint_outputs,
-)
+from groundstation.control.joint import CouplingDetector, JointParams, brake_setpoint, joint_outputs
 from groundstation.control.pd import PDGains
 from groundstation.control.schedule import GainSchedule
 from groundstation.control.thrust_map import ThrustMap
 from groundstation.control.trim import Trim, TrimParams
-from groundstation.fleet import CouplingPlan, GroundStation
-from groundstation.mocap import MocapFrame
+from groundstation.mocap.frame import MocapFrame
 from groundstation.protocol.messages import CommandKind
-from groundstation.station import Mode, VehicleStation
+from groundstation.station.fleet import CouplingPlan, Fleet
+from groundstation.station.types import StationMode
+from groundstation.station.vehicle import VehicleStation
 
 GAINS = PDGains(kp=(2.0, 3.0, 4.0), kd=(1.5, 2.5, 3.0))
 
@@ -184,9 +175,7 @@ def frames(t: float, up: tuple[float, float, float], lo: tuple[float, float, flo
 
 @pytest.mark.parametrize("active", [True, False])
 def test_ground_station_intercepts_detects_coupling_and_flies_the_stack(active: bool) -> None:
-    gs = GroundStation(
-        {"chaser": VehicleStation("chaser", hl()), "target": VehicleStation("target", hl())}
-    )
+    gs = Fleet({"chaser": VehicleStation("chaser", hl()), "target": VehicleStation("target", hl())})
     gs.goto(0.0, "target", (1.0, 0.0, 1.0))
     plan = CouplingPlan(
         "chaser", "target", InterceptParams(), GainSchedule.fixed("i", GAINS), joint(active),
@@ -196,7 +185,7 @@ def test_ground_station_intercepts_detects_coupling_and_flies_the_stack(active: 
     ticks = gs.tick(0.0, frames(0.0, (0.0, 0.0, 1.5), (1.0, 0.0, 1.0)))
     ref = gs.stations["chaser"].reference_pos
     assert ref == pytest.approx([1.0, 0.0, 1.0 + 0.15 + InterceptParams().approach_height_m])
-    assert ticks["chaser"].mode is Mode.INTERCEPT
+    assert ticks["chaser"].mode is StationMode.INTERCEPT
     # the two bodies now rest as one, 0.15 m apart (the velocity estimates settle first)
     t, commands, events = 0.0, [], []
     for _ in range(40):

@@ -11,9 +11,9 @@ import math
 import numpy as np
 import pytest
 
-from firmware_emu.dynamics import N_RIGID, PHI, PSI, THETA, derivative
-from firmware_emu.sim import hl_params_for
-from firmware_emu.vehicles import HORC250, VehicleParams
+from firmware_emu.physics.dynamics import N_RIGID, PHI, PSI, THETA, derivative
+from firmware_emu.physics.vehicles import HORC250, VehicleParams
+from firmware_emu.sim.runner import hl_params_for
 from groundstation.control.highlevel import HighLevelController
 from groundstation.control.pd import PDGains
 

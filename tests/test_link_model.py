@@ -12,9 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats as sps
 
-from firmware_emu.link_model import (
+from firmware_emu.link.errors import LinkError
+from firmware_emu.link.model import (
     PRESETS,
-    LinkError,
     LinkModel,
     LinkParams,
     broadcast,

@@ -9,7 +9,7 @@ import time
 import tty
 from pathlib import Path
 
-from groundstation.links import CONNECTED, CONNECTING, LOST, Link, stale_symlink
+from groundstation.runtime.links import CONNECTED, CONNECTING, LOST, Link, stale_symlink
 
 
 def _pty() -> tuple[int, int, str]:

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.cli import main
-from groundstation.mcaplog import read_messages, summary
-from groundstation.replay import Timeline
+from groundstation.cli.main import main
+from groundstation.mcaplog.reader import read_messages, summary
+from groundstation.replay.client import Timeline
 from groundstation.scenarios.catalogue import DOCK
 
 FLIGHTS = Path(__file__).resolve().parent.parent / "flights"

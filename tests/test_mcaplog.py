@@ -18,30 +18,31 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
 import groundstation.mcaplog as pkg
-from groundstation.control import HighLevelController, HLParams, Limits, PDGains, ThrustMap
-from groundstation.mcaplog import (
-    EVENTS_TOPIC,
-    GLOBAL_TOPICS,
-    SCENARIO_RESULT_TOPIC,
-    SCHEMAS,
-    VEHICLE_STREAMS,
-    LogLevel,
-    LogWriter,
-    McapLogError,
-    UnknownTopicError,
-    VehicleTopics,
-    encode_json,
+from groundstation.control.highlevel import HighLevelController, HLParams
+from groundstation.control.limits import Limits
+from groundstation.control.pd import PDGains
+from groundstation.control.thrust_map import ThrustMap
+from groundstation.mcaplog.errors import McapLogError
+from groundstation.mcaplog.payloads import (
     hl_command_from_output,
     pose_in_frame,
     quaternion_from_euler,
-    read_messages,
-    schema_for_topic,
     setpoint,
-    summary,
-    validation_errors,
     vehicle_state,
+)
+from groundstation.mcaplog.reader import read_messages, summary
+from groundstation.mcaplog.schemas.registry import SCHEMAS, LogLevel, validation_errors
+from groundstation.mcaplog.topics import (
+    EVENTS_TOPIC,
+    GLOBAL_TOPICS,
+    SCENARIO_RESULT_TOPIC,
+    VEHICLE_STREAMS,
+    UnknownTopicError,
+    VehicleTopics,
+    schema_for_topic,
     vehicle_topic,
 )
+from groundstation.mcaplog.writer import LogWriter, encode_json
 from groundstation.protocol.messages import Setpoint
 
 SAMPLES: dict[str, dict[str, Any]] = {

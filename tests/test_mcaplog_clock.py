@@ -11,9 +11,10 @@ import time
 
 import pytest
 
-from groundstation.mcaplog import LogWriter, pose_in_frame, vehicle_state
 from groundstation.mcaplog.clock import ClockOrigin, read_clock
-from groundstation.replay import Timeline
+from groundstation.mcaplog.payloads import pose_in_frame, vehicle_state
+from groundstation.mcaplog.writer import LogWriter
+from groundstation.replay.client import Timeline
 
 
 class FakeClock:

@@ -21,9 +21,11 @@ from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 from test_mcaplog import SAMPLES, FakeClock, all_topics  # tests/ is on sys.path
 
-from groundstation.mcaplog import LogWriter, fastjson, read_messages, summary
+from groundstation.mcaplog import fastjson
+from groundstation.mcaplog.reader import read_messages, summary
 from groundstation.mcaplog.records import McapRecordWriter
-from groundstation.mcaplog.schemas import SCHEMAS
+from groundstation.mcaplog.schemas.registry import SCHEMAS
+from groundstation.mcaplog.writer import LogWriter
 
 # --- JSON -----------------------------------------------------------------------------------
 
@@ -326,7 +328,7 @@ VECTORS: list[Any] = [
 
 @pytest.mark.parametrize("v", VECTORS, ids=range(len(VECTORS)))
 def test_payload_builders_give_the_values_they_gave_before(v: Any) -> None:
-    from groundstation.mcaplog import pose_in_frame, quaternion_from_euler, vehicle_state
+    from groundstation.mcaplog.payloads import pose_in_frame, quaternion_from_euler, vehicle_state
 
     got = vehicle_state(np.float64(0.5), v, v, v, v, v)
     ref = _old_vehicle_state(np.float64(0.5), v, v, v, v, v)

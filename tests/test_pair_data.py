@@ -8,11 +8,12 @@ from dataclasses import asdict
 
 import pytest
 
+from firmware_emu.physics.vehicles import HORC250
 from firmware_emu.scenarios.coupling import static_coupling
-from firmware_emu.sim_coupling import joint_params, pair_data
-from firmware_emu.vehicles import HORC250
-from groundstation.config import HORC250 as GS_HORC250
-from groundstation.scenarios.pair import PairConfig, PairData, PairError
+from firmware_emu.sim.coupling import joint_params, pair_data
+from groundstation.scenarios.errors import PairError
+from groundstation.scenarios.pair import PairConfig, PairData
+from groundstation.station.config import HORC250 as GS_HORC250
 
 
 def _model() -> PairData:

@@ -8,9 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from groundstation.cli import main
-from groundstation.mcaplog import LogWriter, pose_in_frame, read_messages
-from groundstation.plotlog import KINDS, figure_panels, run_data
+from groundstation.cli.main import main
+from groundstation.figures.data import KINDS, figure_panels, run_data
+from groundstation.mcaplog.payloads import pose_in_frame
+from groundstation.mcaplog.reader import read_messages
+from groundstation.mcaplog.writer import LogWriter
 
 
 def _log(path: Path, gain: float, *, close: bool = True) -> None:

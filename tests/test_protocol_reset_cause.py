@@ -8,18 +8,14 @@ import dataclasses
 
 import pytest
 
-from firmware_emu.autopilot import Autopilot, autopilot_params_for
-from firmware_emu.firmware import Firmware, FirmwareConfig
-from firmware_emu.vehicles import HORC250
+from firmware_emu.autopilot.autopilot import Autopilot
+from firmware_emu.autopilot.comms import Firmware, FirmwareConfig
+from firmware_emu.autopilot.params import autopilot_params_for
+from firmware_emu.physics.vehicles import HORC250
 from groundstation.protocol import v2
 from groundstation.protocol.crc import crc16
 from groundstation.protocol.errors import ProtocolError
-from groundstation.protocol.messages import (
-    Failsafe,
-    ResetCause,
-    Telemetry,
-    VehicleMode,
-)
+from groundstation.protocol.messages import Failsafe, ResetCause, Telemetry, VehicleMode
 from groundstation.protocol.parser import ground_decoder
 
 FLAGS_OFFSET = v2.HEADER_LEN + 5  # the flags byte of a TELEMETRY frame

@@ -10,12 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from groundstation.protocol import v1, v2
-from groundstation.protocol.codecs import (
-    V2Encoder,
-    codec_for,
-    ground_encoder,
-    vehicle_encoder,
-)
+from groundstation.protocol.codecs import V2Encoder, codec_for, ground_encoder, vehicle_encoder
 from groundstation.protocol.crc import CRC_CHECK, crc16
 from groundstation.protocol.errors import ProtocolError
 from groundstation.protocol.messages import (

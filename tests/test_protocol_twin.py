@@ -4,10 +4,16 @@ from __future__ import annotations
 
 import math
 
-from firmware_emu.autopilot import Autopilot, FailsafeStage, Mode, autopilot_params_for
-from firmware_emu.autopilot_types import MessageDecoder, MessageEncoder
-from firmware_emu.imu import ImuSample
-from firmware_emu.vehicles import HORC250
+from firmware_emu.autopilot.autopilot import Autopilot
+from firmware_emu.autopilot.params import autopilot_params_for
+from firmware_emu.autopilot.types import (
+    AutopilotMode,
+    FailsafeStage,
+    MessageDecoder,
+    MessageEncoder,
+)
+from firmware_emu.physics.imu import ImuSample
+from firmware_emu.physics.vehicles import HORC250
 from groundstation.protocol import v1, v2
 from groundstation.protocol.codecs import codec_for, ground_encoder, vehicle_encoder
 from groundstation.protocol.messages import (
@@ -71,7 +77,7 @@ def test_arm_refused_while_calibrating_then_accepted_over_v2_bytes() -> None:
     assert isinstance(tm, Telemetry)
     assert tm.armed and tm.mode is VehicleMode.ARMED and not tm.led_on
     assert tm.failsafe is Failsafe.LEVEL_DESCEND  # 0.505 s since the setpoint
-    assert ap.failsafe is FailsafeStage.LEVEL_DESCEND and ap.mode is Mode.ARMED
+    assert ap.failsafe is FailsafeStage.LEVEL_DESCEND and ap.mode is AutopilotMode.ARMED
     assert tm.last_seq == 258 & 0xFF
     assert tm.last_seq_t is not None and abs(tm.last_seq_t - (t - 0.505)) <= 0.002
     assert abs(tm.attitude[2] - 0.3) < 1e-3  # mocap yaw adopted, carried at 0.01°

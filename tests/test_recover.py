@@ -10,8 +10,8 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
-from groundstation.cli import main
-from groundstation.mcaplog import read_messages, summary
+from groundstation.cli.main import main
+from groundstation.mcaplog.reader import read_messages, summary
 from groundstation.mcaplog.recover import is_complete, recover, usable_log
 
 # A logging process: writes a message every 2 ms of wall clock (500 Hz) with log time = wall

@@ -15,8 +15,8 @@ from typing import Any
 
 import pytest
 
-from groundstation.mcaplog import read_messages
-from groundstation.replay import ReplayClient, Timeline
+from groundstation.mcaplog.reader import read_messages
+from groundstation.replay.client import ReplayClient, Timeline
 from groundstation.tui.app import QuadlinkApp
 from groundstation.tui.widgets.fmt import deg, num
 

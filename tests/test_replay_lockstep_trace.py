@@ -8,12 +8,13 @@ from pathlib import Path
 
 import pytest
 
-from firmware_emu.cli import main as emu_main
-from firmware_emu.replay import ReplayError, parse_overrides, replay_log
+from firmware_emu.cli.main import main as emu_main
+from firmware_emu.regression.errors import ReplayError
+from firmware_emu.regression.rerun import parse_overrides, replay_log
 from firmware_emu.scenarios import get_scenario
-from firmware_emu.sim import SimConfig, run_scenario
-from firmware_emu.simlog import SimLog
-from groundstation.mcaplog import read_messages
+from firmware_emu.sim.log import SimLog
+from firmware_emu.sim.runner import SimConfig, run_scenario
+from groundstation.mcaplog.reader import read_messages
 
 FLIGHT_S = 2.0
 CALIBRATION_S = 0.5

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import serial
 
-from firmware_emu.cli import main as emu_main
-from firmware_emu.replay import parse_overrides, record_lockstep, replay_log
-from groundstation.mcaplog import read_messages
+from firmware_emu.cli.main import main as emu_main
+from firmware_emu.regression.rerun import parse_overrides, record_lockstep, replay_log
+from groundstation.mcaplog.reader import read_messages
 from groundstation.protocol import v2
 from groundstation.protocol.messages import Command, CommandKind, Setpoint
 

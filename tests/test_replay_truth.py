@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from groundstation.estimation import AlphaBetaFilter, AlphaBetaParams
-from groundstation.replay_truth import Series, Tracks, clock_offset, error_at, fit_lag
+from groundstation.replay.truth import Series, Tracks, clock_offset, error_at, fit_lag
+from groundstation.station.estimation import AlphaBetaFilter, AlphaBetaParams
 
 TRUTH_HZ, EST_HZ = 100.0, 20.0  # the emulator's truth log and the station's records
 

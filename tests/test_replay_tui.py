@@ -9,8 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.mcaplog import LogWriter, pose_in_frame, vehicle_state
-from groundstation.replay import ReplayClient, Timeline
+from groundstation.mcaplog.payloads import pose_in_frame, vehicle_state
+from groundstation.mcaplog.writer import LogWriter
+from groundstation.replay.client import ReplayClient, Timeline
 from groundstation.tui.app import QuadlinkApp
 from groundstation.tui.widgets.vehicle_panel import flight_text, truth_text
 
@@ -193,7 +194,7 @@ async def test_tui_shows_the_estimate_against_the_truth(tmp_path: Path) -> None:
 def test_log_info_with_the_truth_prints_the_lag(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from groundstation.cli import main
+    from groundstation.cli.main import main
 
     emu, gs = _delayed_logs(tmp_path)
     assert main(["log", "info", str(gs), "--truth", str(emu)]) == 0

@@ -8,8 +8,7 @@ from dataclasses import replace
 import pytest
 
 from groundstation.bus import RequestResult, SetGains, SetTarget, StartScenario, VehicleAction
-from groundstation.config import StationSettings, default_vehicles
-from groundstation.mocap import MocapFrame
+from groundstation.mocap.frame import MocapFrame
 from groundstation.protocol import v2
 from groundstation.protocol.messages import (
     AckReason,
@@ -24,7 +23,10 @@ from groundstation.protocol.messages import (
     VehicleMode,
 )
 from groundstation.protocol.parser import vehicle_decoder
-from groundstation.runtime_core import StationCore, VehicleLink
+from groundstation.runtime.core import StationCore
+from groundstation.runtime.settings import RuntimeSettings
+from groundstation.runtime.vehicle import VehiclePort
+from groundstation.station.config import default_vehicles
 
 TLM = Telemetry(
     t=10.0,
@@ -50,8 +52,8 @@ class Rig:
 
     def __init__(self, n: int = 1, protocol: str = "v2") -> None:
         cfgs = default_vehicles(n)
-        links = tuple(VehicleLink(c.name, f"loop://{c.name}", protocol) for c in cfgs)
-        self.core = StationCore(cfgs, links, StationSettings())
+        links = tuple(VehiclePort(c.name, f"loop://{c.name}", protocol) for c in cfgs)
+        self.core = StationCore(cfgs, links, RuntimeSettings())
         self.dec = {c.name: vehicle_decoder() for c in cfgs}
         self.t = 0.0
         self.vt = 10.0  # vehicle clock

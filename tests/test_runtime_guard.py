@@ -16,11 +16,11 @@ from pathlib import Path
 import pytest
 
 from groundstation.bus import VehicleAction
-from groundstation.config import default_vehicles
 from groundstation.protocol.messages import Command, CommandKind
 from groundstation.protocol.parser import vehicle_decoder
-from groundstation.runtime import Runtime, RuntimeOptions
-from groundstation.runtime_core import VehicleLink
+from groundstation.runtime.shell import Runtime, RuntimeOptions
+from groundstation.runtime.vehicle import VehiclePort
+from groundstation.station.config import default_vehicles
 
 
 def _commands(fd: int, wait_s: float = 0.2) -> list[CommandKind]:
@@ -38,7 +38,7 @@ def rig(tmp_path: Path) -> Iterator[tuple[Runtime, mp.connection.Connection, int
     rt = Runtime(
         RuntimeOptions(
             vehicles=default_vehicles(1),
-            links=(VehicleLink("quad1", os.ttyname(slave)),),
+            links=(VehiclePort("quad1", os.ttyname(slave)),),
             log_path=str(tmp_path / "gs.mcap"),
         ),
         child,

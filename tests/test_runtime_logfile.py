@@ -5,8 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import IO, cast
 
-from groundstation.bgfile import BackgroundFile
-from groundstation.mcaplog import LogWriter, read_messages, summary
+from groundstation.mcaplog.bgfile import BackgroundFile
+from groundstation.mcaplog.reader import read_messages, summary
+from groundstation.mcaplog.writer import LogWriter
 
 
 def test_a_log_written_through_the_background_file_is_complete_and_in_order(

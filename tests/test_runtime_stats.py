@@ -5,13 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from groundstation.runtime_stats import (
-    ClockMapper,
-    LatencyTracker,
-    PeriodStats,
-    RateMeter,
-    downlink_floor_s,
-)
+from groundstation.mocap.clock import ClockMapper
+from groundstation.runtime.stats import LatencyTracker, PeriodStats, RateMeter, downlink_floor_s
 
 
 def test_period_percentiles_match_numpy_within_a_bin() -> None:

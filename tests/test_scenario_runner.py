@@ -9,43 +9,44 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from groundstation.config import HORC250
 from groundstation.control.pd import PDGains
 from groundstation.control.schedule import Scheduler
-from groundstation.fleet import GroundStation
-from groundstation.mocap import MocapFrame
+from groundstation.mocap.frame import MocapFrame
 from groundstation.scenarios.catalogue import INTERCEPT, INTERCEPT_SCHEDULE, STATIC_COUPLING
+from groundstation.scenarios.errors import ScenarioError
 from groundstation.scenarios.pair import PairConfig
 from groundstation.scenarios.runner import (
     ABORTED,
     COUPLED,
     DONE,
-    ScenarioError,
     ScenarioRun,
     plan_for,
     schedule_view,
 )
 from groundstation.scenarios.runner import INTERCEPT as RUN_INTERCEPT
-from groundstation.station import Mode, VehicleStation
-from groundstation.validation import Geofence
+from groundstation.station.config import HORC250
+from groundstation.station.fleet import Fleet
+from groundstation.station.types import StationMode
+from groundstation.station.validation import Geofence
+from groundstation.station.vehicle import VehicleStation
 
 PAIR = PairConfig.parse("quad1:quad2")
 
 
-def fleet(fence: Geofence | None = None) -> GroundStation:
+def fleet(fence: Geofence | None = None) -> Fleet:
     cfgs = [PAIR.vehicle_config(HORC250.renamed(n)) for n in ("quad1", "quad2")]
-    return GroundStation(
+    return Fleet(
         {c.name: VehicleStation(c.name, c.hl_params(), PAIR.station_config(c)) for c in cfgs},
         fence=fence,
     )
 
 
-def see(gs: GroundStation, t: float, **where: tuple[float, float, float]) -> None:
+def see(gs: Fleet, t: float, **where: tuple[float, float, float]) -> None:
     """One tick with both vehicles seen at ``where`` (at rest)."""
     gs.tick(t, {n: MocapFrame(t, p, 0.0) for n, p in where.items()})
 
 
-def flying(up=(-1.0, 0.0, 1.95), lo=(0.0, 0.0, 1.0), t=0.0) -> GroundStation:
+def flying(up=(-1.0, 0.0, 1.95), lo=(0.0, 0.0, 1.0), t=0.0) -> Fleet:
     gs = fleet()
     for i in range(10):
         see(gs, t + 0.05 * i, quad1=up, quad2=lo)
@@ -65,7 +66,7 @@ def test_static_coupling_refuses_an_upper_vehicle_below_the_lower() -> None:
     gs = flying(up=(-1.0, 0.0, 1.05), lo=(0.0, 0.0, 1.0))
     with pytest.raises(ScenarioError, match=r"quad1 must be above quad2 .*dz = 0\.05 m"):
         ScenarioRun(STATIC_COUPLING, PAIR, gs, 1.0)
-    assert gs.stations["quad1"].mode is Mode.GOTO  # nothing changed
+    assert gs.stations["quad1"].mode is StationMode.GOTO  # nothing changed
 
 
 def test_intercept_refuses_a_target_at_the_geofence() -> None:
@@ -81,12 +82,12 @@ def test_intercept_moves_the_target_then_launches_the_chaser_and_stops_inside_th
     msgs = run.begin()
     assert any("quad2 moves at (0.4, 0.0, 0.0)" in m for m in msgs)
     lo = gs.stations["quad2"]
-    assert lo.mode is Mode.GOTO and np.allclose(lo.vel_sp, (0.4, 0.0, 0.0))
-    assert gs.stations["quad1"].mode is Mode.IDLE  # the chaser waits chaser_delay_s
+    assert lo.mode is StationMode.GOTO and np.allclose(lo.vel_sp, (0.4, 0.0, 0.0))
+    assert gs.stations["quad1"].mode is StationMode.IDLE  # the chaser waits chaser_delay_s
     run.step(1.5)
-    assert gs.stations["quad1"].mode is Mode.IDLE
+    assert gs.stations["quad1"].mode is StationMode.IDLE
     msgs = run.step(2.0)
-    assert run.state == RUN_INTERCEPT and gs.stations["quad1"].mode is Mode.INTERCEPT
+    assert run.state == RUN_INTERCEPT and gs.stations["quad1"].mode is StationMode.INTERCEPT
     # 2 m of travel to x = 3 − 1 (room to brake the caught stack), 5 s at 0.4 m/s
     run.step(1.0 + 2.0 / 0.4 - 0.1)
     assert np.allclose(lo.vel_sp, (0.4, 0.0, 0.0))
@@ -102,12 +103,12 @@ def test_operator_taking_the_chaser_out_aborts_and_both_hold() -> None:
     gs = flying()
     run = ScenarioRun(STATIC_COUPLING, PAIR, gs, 1.0)
     run.begin()
-    assert gs.stations["quad1"].mode is Mode.INTERCEPT
+    assert gs.stations["quad1"].mode is StationMode.INTERCEPT
     gs.land("quad1")
     msgs = run.step(1.5)
     assert run.state == ABORTED and not run.active
     assert "quad1 left the interception (land)" in msgs[0]
-    assert gs.stations["quad2"].mode is Mode.HOLD
+    assert gs.stations["quad2"].mode is StationMode.HOLD
     assert "aborted" in run.status(1.6)
 
 
@@ -119,7 +120,10 @@ def test_no_coupling_within_the_timeout_aborts() -> None:
     assert run.active
     msgs = run.step(1.0 + STATIC_COUPLING.timeout_s + 0.1)
     assert run.state == ABORTED and "no coupling within 60 s" in msgs[0]
-    assert gs.stations["quad1"].mode is Mode.HOLD and gs.stations["quad2"].mode is Mode.HOLD
+    assert (
+        gs.stations["quad1"].mode is StationMode.HOLD
+        and gs.stations["quad2"].mode is StationMode.HOLD
+    )
 
 
 def test_coupling_seen_in_motion_capture_then_the_stack_lands_after_3_s() -> None:
@@ -134,7 +138,10 @@ def test_coupling_seen_in_motion_capture_then_the_stack_lands_after_3_s() -> Non
         see(gs, t, quad1=(0.0, 0.0, 1.0 + off), quad2=(0.0, 0.0, 1.0))
     run.step(t + 0.05)
     assert run.state == COUPLED, run.status(t)
-    assert gs.stations["quad1"].mode is Mode.COUPLED and gs.stations["quad2"].mode is Mode.COUPLED
+    assert (
+        gs.stations["quad1"].mode is StationMode.COUPLED
+        and gs.stations["quad2"].mode is StationMode.COUPLED
+    )
     tc = gs.coupled_at["quad1"]
     assert run.step(tc + 2.9) == []  # nothing before the 3 s
     assert run.step(tc + 3.01) == ["scenario static-coupling: the stack lands"]
@@ -185,7 +192,7 @@ def test_a_stack_caught_moving_at_the_fence_brakes_to_a_point_inside_it() -> Non
             events += ticks["quad1"].events
             t, x = t + 0.05, x + v * 0.05
         up = gs.stations["quad1"]
-        assert up.mode is Mode.COUPLED, t
+        assert up.mode is StationMode.COUPLED, t
         notes = [m for m in events if "brake set point" in m]
         if want_x is None:  # free space: the brake point is ahead of the stack, past x = 2
             assert up.pos_sp[0] > 2.0 and notes == []

@@ -7,9 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from firmware_emu.imu import ImuParams
+from firmware_emu.physics.imu import ImuParams
 from firmware_emu.scenarios import get_scenario
-from firmware_emu.sim import SimConfig, run_scenario
+from firmware_emu.sim.runner import SimConfig, run_scenario
 
 SEEDS = range(20)
 
@@ -59,7 +59,7 @@ def test_ideal_imu_flies_the_same_scenarios() -> None:
 
 def test_thesis_v1_wire_flies_but_its_whole_degrees_cost_precision() -> None:
     """Point to point over the thesis's packet (whole degrees) and over v2 (0.01°)."""
-    from firmware_emu.sim_link import LinkSetup
+    from firmware_emu.link.setup import LinkSetup
 
     steady = {}
     for proto in ("v1", "v2"):

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from groundstation.control.pd import ControlError, PDGains
+from groundstation.control.errors import ControlError
+from groundstation.control.pd import PDGains
 from groundstation.control.schedule import Advance, GainSchedule, Scheduler, Stage
 
 LOW = PDGains.uniform(1.0, 2.0)

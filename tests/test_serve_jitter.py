@@ -9,12 +9,12 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-import groundstation.runtime_loop as serve_mod
-from firmware_emu.serve import loop_report
-from firmware_emu.servelog import FLUSH_DEFER_MAX_S, FLUSH_SLACK_S, ServeLog
-from groundstation.bgfile import BackgroundFile
-from groundstation.mcaplog import read_messages
-from groundstation.runtime_loop import apply_scheduling
+import groundstation.runtime.loop as serve_mod
+from firmware_emu.serve.log import FLUSH_DEFER_MAX_S, FLUSH_SLACK_S, ServeLog
+from firmware_emu.serve.ports import loop_report
+from groundstation.mcaplog.bgfile import BackgroundFile
+from groundstation.mcaplog.reader import read_messages
+from groundstation.runtime.loop import apply_scheduling
 
 DT = 0.005
 

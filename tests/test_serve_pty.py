@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 import serial
 
-from groundstation.mcaplog import summary
+from groundstation.mcaplog.reader import summary
 from groundstation.mocap.mavlink import MocapDecoder
 from groundstation.protocol import v2
 from groundstation.protocol.messages import (
@@ -188,10 +188,10 @@ def test_calibration_arming_setpoints_garbage_and_failsafe_over_a_pty(
 def test_serve_reset_cause_watchdog_reaches_the_operator_as_one_event(tmp_path: Path) -> None:
     """`serve --reset-cause watchdog` boots as after a hang; the runtime (its own process,
     over the pty) says so once, as an error, and the vehicle panel's view carries it."""
-    from groundstation.emulate import Emulator, EmulatorOptions
-    from groundstation.flightscript import parse_script
-    from groundstation.headless import run_script
-    from groundstation.runtime import RuntimeProcess
+    from groundstation.headless.run import run_script
+    from groundstation.headless.script import parse_script
+    from groundstation.runtime.emulator import Emulator, EmulatorOptions
+    from groundstation.runtime.process import RuntimeProcess
 
     emu = Emulator(EmulatorOptions(vehicles=1, calibration_s=1.0, log=tmp_path / "emu.mcap",
                                    extra=["--reset-cause", "watchdog"]))  # fmt: skip

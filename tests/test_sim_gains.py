@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from firmware_emu.cli import main
-from firmware_emu.cli_sim import read_run
-from firmware_emu.compare import (
-    CompareError,
+from firmware_emu.cli.main import main
+from firmware_emu.cli.sim import read_run
+from firmware_emu.scenarios import get_scenario
+from firmware_emu.sim.compare import (
     RunRecord,
     compare_rows,
     compare_table,
@@ -25,9 +25,9 @@ from firmware_emu.compare import (
     select_rows,
     versus,
 )
-from firmware_emu.scenarios import get_scenario
-from firmware_emu.sim import SimConfig, run_scenario
-from firmware_emu.sim_overrides import SimSetupError, with_gains, with_hl_rate
+from firmware_emu.sim.errors import CompareError, SimSetupError
+from firmware_emu.sim.overrides import with_gains, with_hl_rate
+from firmware_emu.sim.runner import SimConfig, run_scenario
 from groundstation.mcaplog.reader import read_messages
 from groundstation.mcaplog.topics import VehicleTopics
 from groundstation.mcaplog.writer import LogWriter
@@ -245,7 +245,7 @@ def test_a_step_that_never_settled_is_logged_as_inf_and_compared_as_such(
     "missing". Through a real SimLog and back."""
     from firmware_emu.scenarios.base import ScenarioResult
     from firmware_emu.scenarios.metrics import Criterion
-    from firmware_emu.simlog import SimLog
+    from firmware_emu.sim.log import SimLog
 
     paths = []
     for name, settle in (("a", 3.0), ("b", math.inf), ("c", math.inf)):

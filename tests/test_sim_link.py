@@ -7,10 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from firmware_emu.autopilot import Autopilot, Mode, autopilot_params_for
-from firmware_emu.imu import ImuSample
-from firmware_emu.sim_link import LinkSetup, VehicleLink
-from firmware_emu.vehicles import HORC250
+from firmware_emu.autopilot.autopilot import Autopilot
+from firmware_emu.autopilot.params import autopilot_params_for
+from firmware_emu.autopilot.types import AutopilotMode
+from firmware_emu.link.setup import LinkSetup
+from firmware_emu.physics.imu import ImuSample
+from firmware_emu.physics.vehicles import HORC250
+from firmware_emu.sim.link import LockstepLink
 from groundstation.protocol.messages import Command, CommandAck, CommandKind, Setpoint, Telemetry
 
 DT = 0.005
@@ -19,7 +22,7 @@ LEVEL = ImuSample(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 def _fly(setup: LinkSetup, seconds: float, seed: int = 0):  # type: ignore[no-untyped-def]
     ap = Autopilot(autopilot_params_for(HORC250, calibration_delay_s=0.5), t_boot=0.0)
-    link = VehicleLink(ap, setup, np.random.default_rng(seed))
+    link = LockstepLink(ap, setup, np.random.default_rng(seed))
     got: list[CommandAck | Telemetry] = []
     seq = 0
     armed_sent = False
@@ -28,7 +31,7 @@ def _fly(setup: LinkSetup, seconds: float, seed: int = 0):  # type: ignore[no-un
         if k % 10 == 0:  # 20 Hz set points
             seq += 1
             link.send(t, Setpoint(math.radians(3.0), 0.0, 0.0, 1100.0, 0.0, seq=seq))
-        if ap.mode is Mode.DISARMED and not armed_sent:
+        if ap.mode is AutopilotMode.DISARMED and not armed_sent:
             link.send(t, Command(CommandKind.ARM, seq=1))
             armed_sent = True
         got += link.tick(t)
@@ -41,7 +44,7 @@ def test_node_to_node_delivers_setpoints_acks_and_telemetry() -> None:
     acks = [m for m in got if isinstance(m, CommandAck)]
     tlm = [m for m in got if isinstance(m, Telemetry)]
     assert len(acks) == 1 and acks[0].accepted
-    assert ap.mode is Mode.ARMED
+    assert ap.mode is AutopilotMode.ARMED
     assert 25 <= len(tlm) <= 31  # 10 Hz for 3 s
     # the set point arrived through the wire, quantised to 0.01°
     assert ap.status(3.0).last_seq == link.counters.setpoints_sent

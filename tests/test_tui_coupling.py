@@ -17,8 +17,8 @@ from rich.text import Text
 from textual.widgets import Input, Static
 
 from groundstation.bus import SetTarget, VehicleAction, VehicleView
-from groundstation.emulate import Emulator, EmulatorOptions
-from groundstation.runtime import RuntimeProcess
+from groundstation.runtime.emulator import Emulator, EmulatorOptions
+from groundstation.runtime.process import RuntimeProcess
 from groundstation.scenarios.catalogue import DOCK
 from groundstation.scenarios.pair import PairConfig
 from groundstation.tui.app import QuadlinkApp

@@ -21,8 +21,8 @@ from textual.pilot import Pilot
 from textual.widgets import Input, Static
 
 from groundstation.bus import VehicleView
-from groundstation.emulate import Emulator, EmulatorOptions
-from groundstation.runtime import RuntimeProcess
+from groundstation.runtime.emulator import Emulator, EmulatorOptions
+from groundstation.runtime.process import RuntimeProcess
 from groundstation.tui.app import QuadlinkApp
 
 pytestmark = pytest.mark.asyncio

@@ -12,10 +12,11 @@ import pytest
 from textual.pilot import Pilot
 
 from groundstation.bus import SetTarget
-from groundstation.mcaplog import LogWriter, vehicle_state
-from groundstation.replay import ReplayClient, Timeline
+from groundstation.mcaplog.payloads import vehicle_state
+from groundstation.mcaplog.writer import LogWriter
+from groundstation.replay.client import ReplayClient, Timeline
 from groundstation.tui.app import QuadlinkApp
-from groundstation.tui.replay_controls import ReplayControls
+from groundstation.tui.replay.controls import ReplayControls
 
 pytestmark = pytest.mark.asyncio
 SIZE = (140, 40)

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.mcaplog import summary
+from groundstation.mcaplog.reader import summary
 
 TMUX = shutil.which("tmux")
 pytestmark = pytest.mark.skipif(

@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from groundstation.validation import Geofence, ValidationError, validate_target
+from groundstation.station.errors import ValidationError
+from groundstation.station.validation import Geofence, validate_target
 
 FENCE = Geofence((-2.0, 2.0), (-1.0, 3.0), (0.0, 2.0))
 
@@ -53,7 +54,7 @@ def test_geofence_parse_and_bad_fences() -> None:
 
 
 def test_geofence_clamp_keeps_a_margin_inside_every_side() -> None:
-    from groundstation.validation import Geofence
+    from groundstation.station.validation import Geofence
 
     fence = Geofence()
     assert fence.clamp((5.0, -4.0, 1.0), 0.3) == (2.7, -2.7, 1.0)

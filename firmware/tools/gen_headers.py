@@ -21,8 +21,8 @@ FIRMWARE = HERE.parent
 ROOT = FIRMWARE.parent
 sys.path.insert(0, str(ROOT))
 
-from firmware_emu.autopilot_params import AutopilotParams, autopilot_params_for  # noqa: E402
-from firmware_emu.vehicles import HORC250  # noqa: E402
+from firmware_emu.autopilot.params import AutopilotParams, autopilot_params_for  # noqa: E402
+from firmware_emu.physics.vehicles import HORC250  # noqa: E402
 from groundstation.protocol import messages, parser, v1, v2  # noqa: E402
 
 PROTOCOL_H = FIRMWARE / "core" / "ql_protocol_gen.h"

@@ -9,10 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from firmware_emu.imu import ImuParams
+from firmware_emu.link.setup import LinkSetup
+from firmware_emu.physics.imu import ImuParams
+from firmware_emu.physics.vehicles import HORC250, VehicleParams
 from firmware_emu.scenarios.metrics import Criterion
-from firmware_emu.sim_link import LinkSetup
-from firmware_emu.vehicles import HORC250, VehicleParams
 from groundstation.control.intercept import InterceptParams
 from groundstation.control.pd import PDGains
 from groundstation.control.schedule import GainSchedule

@@ -18,22 +18,12 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from firmware_emu.scenarios.base import (
-    AfterCoupling,
-    CouplingSpec,
-    ScenarioSpec,
-    VehicleSetup,
-    Waypoint,
-)
+from firmware_emu.scenarios.base import CouplingSpec, ScenarioSpec, VehicleSetup, Waypoint
 from firmware_emu.scenarios.coupling_metrics import evaluate_coupling
 from groundstation.scenarios.catalogue import (
-    DOCK,
     INTERCEPT_SCHEDULE,
-    JOINT_AGGRESSIVE,
-    JOINT_MODERATE,
     JOINT_SCHEDULE,
-    LAUNCH,
-    PURSUIT,
+    AfterCoupling,
 )
 
 CALIBRATION_S = 5.0  # [s] see the module docstring
@@ -42,9 +32,6 @@ TARGET_SPEED_M_S = 0.4  # target's set velocity [m/s] (thesis fig 3.10 scale)
 TURN_T = 7.0  # flight time of the target's 90° turn in intercept-maneuver [s]
 # The gain schedules are the ground station's (`groundstation.scenarios.catalogue`), shared
 # with the live scenarios.
-__all__ = ["DOCK", "INTERCEPT_SCHEDULE", "JOINT_AGGRESSIVE", "JOINT_MODERATE", "JOINT_SCHEDULE",
-           "LAUNCH", "PURSUIT", "intercept", "intercept_maneuver", "static_coupling",
-           "with_coupling"]  # fmt: skip
 
 
 def _coupling(start_t: float, after: tuple[AfterCoupling, ...]) -> CouplingSpec:

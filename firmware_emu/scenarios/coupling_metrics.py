@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from firmware_emu.dynamics import PHI, THETA
+from firmware_emu.physics.dynamics import PHI, THETA
 from firmware_emu.scenarios.base import Recording, ScenarioSpec
 from firmware_emu.scenarios.metrics import Criterion
 

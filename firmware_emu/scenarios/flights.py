@@ -7,16 +7,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from firmware_emu.dynamics import PHI, THETA
-from firmware_emu.scenarios.base import (
-    Push,
-    Recording,
-    ScenarioSpec,
-    VehicleSetup,
-    Waypoint,
-)
+from firmware_emu.link.setup import LinkSetup
+from firmware_emu.physics.dynamics import PHI, THETA
+from firmware_emu.scenarios.base import Push, Recording, ScenarioSpec, VehicleSetup, Waypoint
 from firmware_emu.scenarios.metrics import Criterion, fraction_true, recovery_time, step_metrics
-from firmware_emu.sim_link import LinkSetup
 
 HOVER_Z = 1.0  # [m]
 BAND_M = 0.05  # settling band [m]

@@ -2,13 +2,14 @@
 
 A vehicle flying under another one sits in its slipstream and, at the same rotor speed, makes
 less thrust: half as much, coaxially 0.15 m under a HORC quad, by the wake model of
-`firmware_emu.wake` (thesis 2.3.3). A PD would answer with a sag of ``g (1/η − 1)/Kp`` metres,
+`firmware_emu.coupling.wake` (thesis 2.3.3). A PD would answer with a sag of ``g (1/η − 1)/Kp``
+metres,
 several metres here, so the ground station, which tracks both vehicles, divides the lower's
 collective thrust by the predicted factor η̂: it flies with an effective mass ``m/η̂``.
 
 The table is data: the mean thrust factor of the lower's rotors against the vertical and lateral
 CG-to-CG offsets, for two hovering vehicles at equal yaw. Here it is built by the emulator from
-its wake model (`firmware_emu.sim_coupling.downwash_map`); on real vehicles it would be measured.
+its wake model (`firmware_emu.sim.coupling.downwash_map`); on real vehicles it would be measured.
 The ground station never imports the emulator. Pure.
 """
 
@@ -20,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from groundstation.control.pd import ControlError
+from groundstation.control.errors import ControlError
 
 
 @dataclass(frozen=True)

@@ -12,17 +12,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from groundstation.control.errors import ControlError
 from groundstation.control.frames import body_to_imu, wrap_angle, yaw_body_to_imu
 from groundstation.control.inversion import G_STANDARD, AttitudeThrust, invert_small_angle
 from groundstation.control.limits import Limits, Saturation, apply_limits
-from groundstation.control.pd import (
-    ArrayLike3,
-    ControlError,
-    PDGains,
-    Vec3,
-    as_vec3,
-    pd_acceleration,
-)
+from groundstation.control.pd import ArrayLike3, PDGains, Vec3, as_vec3, pd_acceleration
 from groundstation.control.thrust_map import ThrustMap
 from groundstation.protocol.messages import Setpoint
 

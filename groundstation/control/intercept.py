@@ -7,7 +7,7 @@ target's CG (coupled geometry; both level), plus a docking height ``h`` that the
 phase machine lowers to zero. The chaser matches the target's yaw (plus ``yaw_offset_rad``).
 
 Docking (not spelled out in the thesis, whose chaser meets the target's magnet directly): the
-capture envelope is tight (15 mm lateral miss, `firmware_emu.capture`), so the chaser first
+capture envelope is tight (15 mm lateral miss, `firmware_emu.coupling.capture`), so the chaser first
 holds ``approach_height_m`` above the contact height until the relative error has stayed under
 ``align_tol_m`` for ``align_hold_s``, then descends, at ``h / descent_time_s`` (at most
 ``descent_speed_max_m_s``) high up and ``descent_speed_m_s`` near contact (well under the 1.1 m/s
@@ -19,7 +19,7 @@ wake takes thrust off all four of the target's rotors alike (the downwash feed-f
 up), but passing over the target at 0.1–0.35 m lateral offset it covers some rotors and not
 others, a torque the target's attitude loop answers slowly (tens of degrees of tilt when passed
 over 0.4 m above). 0.8 m higher up the chaser's four slipstreams have merged into one column
-(`firmware_emu.wake.merge_wake_factors`) that loads the target's rotors alike.
+(`firmware_emu.coupling.wake.merge_wake_factors`) that loads the target's rotors alike.
 Pure: time is an argument.
 """
 

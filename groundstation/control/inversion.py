@@ -33,7 +33,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from groundstation.control.pd import ArrayLike3, ControlError, as_vec3
+from groundstation.control.errors import ControlError
+from groundstation.control.pd import ArrayLike3, as_vec3
 
 G_STANDARD = 9.81  # gravitational acceleration used by the thesis [m/s²]
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from groundstation.control.errors import ControlError
 from groundstation.control.inversion import AttitudeThrust
-from groundstation.control.pd import ControlError
 
 WIRE_TILT_LIMIT_RAD = math.radians(20.0)  # roll/pitch range of the thesis packet (int8 deg)
 

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from groundstation.control.errors import ControlError
+
 Vec3 = tuple[float, float, float]
 ArrayLike3 = Sequence[float] | npt.NDArray[np.floating]
 
@@ -21,10 +23,6 @@ ArrayLike3 = Sequence[float] | npt.NDArray[np.floating]
 # It is ~10⁶ m (or m/s, m/s²), far outside anything physical, so it never changes a real command.
 NUMERIC_GUARD = 1.0e6
 MAX_GAIN = 1.0e6  # upper bound on any gain, same reason (and no physical loop is near it)
-
-
-class ControlError(ValueError):
-    """Root error of `groundstation.control` (bad parameters or non-finite inputs)."""
 
 
 def as_vec3(value: ArrayLike3 | float, name: str = "value") -> npt.NDArray[np.float64]:

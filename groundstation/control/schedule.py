@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from groundstation.control.pd import ControlError, PDGains
+from groundstation.control.errors import ControlError
+from groundstation.control.pd import PDGains
 
 
 @dataclass(frozen=True)

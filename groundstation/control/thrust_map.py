@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from groundstation.control.errors import ControlError
 from groundstation.control.inversion import G_STANDARD
-from groundstation.control.pd import ControlError
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from groundstation.control.pd import ArrayLike3, ControlError, Vec3, as_vec3
+from groundstation.control.errors import ControlError
+from groundstation.control.pd import ArrayLike3, Vec3, as_vec3
 
 
 @dataclass(frozen=True)

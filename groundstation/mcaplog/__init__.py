@@ -5,6 +5,7 @@ fits (foxglove.PoseInFrame, foxglove.Log), `quadlink.<Name>` otherwise. Topics a
 in `topics.py`.
 """
 
+from groundstation.mcaplog.errors import McapLogError
 from groundstation.mcaplog.payloads import (
     hl_command,
     hl_command_from_output,
@@ -22,7 +23,7 @@ from groundstation.mcaplog.reader import (
     read_messages,
     summary,
 )
-from groundstation.mcaplog.schemas import SCHEMAS, LogLevel, validation_errors
+from groundstation.mcaplog.schemas.registry import SCHEMAS, LogLevel, validation_errors
 from groundstation.mcaplog.topics import (
     EVENTS_TOPIC,
     GLOBAL_TOPICS,
@@ -30,7 +31,6 @@ from groundstation.mcaplog.topics import (
     OPERATOR_TOPIC,
     SCENARIO_RESULT_TOPIC,
     VEHICLE_STREAMS,
-    McapLogError,
     UnknownTopicError,
     VehicleTopics,
     schema_for_topic,

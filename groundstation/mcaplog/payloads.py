@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from groundstation.control.highlevel import HLOutput
-from groundstation.mcaplog.schemas import LogLevel
+from groundstation.mcaplog.schemas.registry import LogLevel
 from groundstation.protocol.messages import Setpoint
 
 Quaternion = tuple[float, float, float, float]  # (x, y, z, w)

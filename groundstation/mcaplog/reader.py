@@ -45,7 +45,7 @@ from mcap.records import (
 from mcap.stream_reader import StreamReader
 
 from groundstation.mcaplog import fastjson
-from groundstation.mcaplog.topics import McapLogError
+from groundstation.mcaplog.errors import McapLogError
 
 try:  # zstandard raises its own error type on a truncated chunk
     from zstandard import ZstdError as _ZstdError

@@ -25,8 +25,8 @@ from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
+from groundstation.mcaplog.errors import McapLogError
 from groundstation.mcaplog.reader import _TRUNCATION_ERRORS
-from groundstation.mcaplog.topics import McapLogError
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -178,6 +178,3 @@ def usable_log(
     d = Path(workdir) if workdir is not None else Path(tempfile.mkdtemp(prefix="quadlink-rec-"))
     report = recover(p, d / (p.stem + ".recovered.mcap"))
     return report.output, report
-
-
-__all__ = ["MAGIC", "RecoveryReport", "default_output", "is_complete", "recover", "usable_log"]

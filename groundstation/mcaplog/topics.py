@@ -10,9 +10,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-
-class McapLogError(Exception):
-    """Root error of `groundstation.mcaplog`."""
+from groundstation.mcaplog.errors import McapLogError
 
 
 class UnknownTopicError(McapLogError, KeyError):

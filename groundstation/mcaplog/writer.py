@@ -36,9 +36,10 @@ from mcap.writer import CompressionType, Writer
 
 from groundstation.mcaplog import fastjson
 from groundstation.mcaplog.clock import CLOCK_METADATA, ClockOrigin
+from groundstation.mcaplog.errors import McapLogError
 from groundstation.mcaplog.payloads import log_message
 from groundstation.mcaplog.records import McapRecordWriter
-from groundstation.mcaplog.schemas import (
+from groundstation.mcaplog.schemas.registry import (
     MESSAGE_ENCODING,
     SCHEMA_ENCODING,
     SCHEMAS,
@@ -46,7 +47,7 @@ from groundstation.mcaplog.schemas import (
     schema_bytes,
     validation_errors,
 )
-from groundstation.mcaplog.topics import EVENTS_TOPIC, McapLogError, schema_for_topic
+from groundstation.mcaplog.topics import EVENTS_TOPIC, schema_for_topic
 
 DEFAULT_CHUNK_SIZE = 256 * 1024  # bytes of uncompressed records before a chunk is closed
 DEFAULT_FLUSH_INTERVAL_S = 1.0  # wall-clock seconds between forced chunk ends
@@ -90,7 +91,7 @@ class LogWriter:
         self._fsync = fsync
         self._validate = validate
         # `opener`: how to open the output (default: a plain file); a real-time shell passes one
-        # that hands the writes to a background thread (groundstation.bgfile).
+        # that hands the writes to a background thread (groundstation.mcaplog.bgfile).
         self._file: IO[bytes] = (
             open(self.path, "wb")  # noqa: SIM115 (closed in close())
             if opener is None

@@ -1,15 +1,18 @@
-"""Motion-capture frames and (later) their sources: emulator feed, Vicon, replay."""
+"""Motion capture: `MocapFrame` and the sources behind one interface (UDP/MAVLink ATT_POS_MOCAP).
 
-from __future__ import annotations
+`ClockMapper` maps a remote sender's clock onto ours (also used for the vehicles' telemetry).
+"""
 
-from dataclasses import dataclass
+from groundstation.mocap.clock import ClockMapper
+from groundstation.mocap.frame import MocapFrame
+from groundstation.mocap.mavlink import MocapDecoder, MocapEncoder
+from groundstation.mocap.udp import UdpMocapSource, open_mocap
 
-
-@dataclass(frozen=True)
-class MocapFrame:
-    """One motion-capture sample of one rigid body (inertial frame, z up)."""
-
-    t: float  # capture time [s]
-    position: tuple[float, float, float]  # [m]
-    yaw: float  # body yaw ψ [rad]
-    valid: bool = True  # False when the tracker lost the body
+__all__ = [
+    "ClockMapper",
+    "MocapDecoder",
+    "MocapEncoder",
+    "MocapFrame",
+    "UdpMocapSource",
+    "open_mocap",
+]

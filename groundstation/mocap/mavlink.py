@@ -16,7 +16,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from groundstation.mocap import MocapFrame
+from groundstation.mocap.frame import MocapFrame
 
 COMPONENT_ID = 197  # MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY: "an external pose source"
 

@@ -16,9 +16,9 @@ from collections.abc import Mapping
 from typing import Protocol
 from urllib.parse import urlparse
 
-from groundstation.mocap import MocapFrame
+from groundstation.mocap.clock import ClockMapper
+from groundstation.mocap.frame import MocapFrame
 from groundstation.mocap.mavlink import MocapDecoder
-from groundstation.runtime_stats import ClockMapper
 
 
 class MocapError(ValueError):

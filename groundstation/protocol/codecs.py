@@ -12,13 +12,7 @@ from dataclasses import dataclass
 from typing import Literal, Protocol
 
 from groundstation.protocol.errors import ProtocolError
-from groundstation.protocol.messages import (
-    Command,
-    CommandAck,
-    Heartbeat,
-    Setpoint,
-    Telemetry,
-)
+from groundstation.protocol.messages import Command, CommandAck, Heartbeat, Setpoint, Telemetry
 from groundstation.protocol.parser import ground_decoder, vehicle_decoder
 from groundstation.protocol.v1 import V1Decoder, V1Encoder
 from groundstation.protocol.v2 import Message, encode

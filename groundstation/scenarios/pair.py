@@ -26,18 +26,15 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from groundstation.config import VehicleConfig
 from groundstation.control.downwash import DownwashMap
 from groundstation.control.intercept import InterceptParams
 from groundstation.control.joint import JointParams
 from groundstation.control.thrust_map import ThrustMap
-from groundstation.station import StationConfig
+from groundstation.scenarios.errors import PairError
+from groundstation.station.config import VehicleConfig
+from groundstation.station.types import StationConfig
 
 HORC250_PAIR_FILE = "horc250_pair.json"
-
-
-class PairError(ValueError):
-    """A pair file or pair option that cannot be used; the message says why."""
 
 
 @dataclass(frozen=True)

@@ -1,11 +1,11 @@
 """A live coupling scenario in progress, pure: the operator starts it, `step(t)` runs it.
 
     start ─► (intercept: the lower's set point moves off) ─► chaser_delay ─► interception
-      ─► coupling detected from motion capture (`GroundStation`) ─► after-coupling actions ─► done
+      ─► coupling detected from motion capture (`Fleet`) ─► after-coupling actions ─► done
 
 It ends early ("aborted") if the operator takes the upper out of the interception (hold, land,
 kill), if either vehicle goes idle, or if nothing couples within the scenario's timeout; then
-whoever still flies holds where it is. The lockstep runner (`firmware_emu.sim`) uses
+whoever still flies holds where it is. The lockstep runner (`firmware_emu.sim.runner`) uses
 `after_coupling` too, so both fly the same post-capture actions.
 """
 
@@ -18,17 +18,15 @@ import numpy as np
 from groundstation.bus import ScheduleView
 from groundstation.control.pd import PDGains
 from groundstation.control.schedule import GainSchedule
-from groundstation.fleet import CouplingPlan, GroundStation
 from groundstation.scenarios.catalogue import AfterCoupling, LiveScenario
+from groundstation.scenarios.errors import ScenarioError
 from groundstation.scenarios.pair import PairConfig
-from groundstation.station import Mode, VehicleStation
-from groundstation.validation import Geofence
+from groundstation.station.fleet import CouplingPlan, Fleet
+from groundstation.station.types import StationMode
+from groundstation.station.validation import Geofence
+from groundstation.station.vehicle import VehicleStation
 
 STARTED, INTERCEPT, COUPLED, DONE, ABORTED = "started", "intercept", "coupled", "done", "aborted"
-
-
-class ScenarioError(ValueError):
-    """A scenario that cannot start now; the message says why."""
 
 
 def plan_for(scenario: LiveScenario, pair: PairConfig) -> CouplingPlan:
@@ -43,7 +41,7 @@ def plan_for(scenario: LiveScenario, pair: PairConfig) -> CouplingPlan:
 
 
 def after_coupling(
-    gs: GroundStation,
+    gs: Fleet,
     upper: str,
     a: AfterCoupling,
     t: float,
@@ -97,7 +95,7 @@ class ScenarioRun:
         self,
         scenario: LiveScenario,
         pair: PairConfig,
-        fleet: GroundStation,
+        fleet: Fleet,
         t0: float,
         geofence: Geofence | None = None,
     ) -> None:
@@ -117,13 +115,13 @@ class ScenarioRun:
         """Refuse to start unless both vehicles are where the scenario needs them."""
         sc, p = self.scenario, self.pair
         up, lo = self.fleet.stations[p.upper], self.fleet.stations[p.lower]
-        if lo.mode not in (Mode.HOLD, Mode.GOTO):
+        if lo.mode not in (StationMode.HOLD, StationMode.GOTO):
             raise ScenarioError(
                 f"{sc.name}: the lower vehicle {p.lower} must fly (hold or goto), "
                 f"it is in {lo.mode.value}"
             )
         if sc.upper_flying:
-            if up.mode not in (Mode.HOLD, Mode.GOTO):
+            if up.mode not in (StationMode.HOLD, StationMode.GOTO):
                 raise ScenarioError(
                     f"{sc.name}: the upper vehicle {p.upper} must fly (hold or goto) above "
                     f"{p.lower}, it is in {up.mode.value}"
@@ -134,7 +132,7 @@ class ScenarioRun:
                     f"{sc.name}: {p.upper} must be above {p.lower} (it docks from above): "
                     f"dz = {dz:.2f} m, needs >= {p.data.linkage_offset_m:.2f} m"
                 )
-        elif up.mode not in (Mode.IDLE, Mode.HOLD, Mode.GOTO):
+        elif up.mode not in (StationMode.IDLE, StationMode.HOLD, StationMode.GOTO):
             raise ScenarioError(
                 f"{sc.name}: the upper vehicle {p.upper} is in {up.mode.value}; "
                 "it needs idle (on the ground, armed), hold or goto"
@@ -196,9 +194,9 @@ class ScenarioRun:
             if p.upper in gs.coupled_at:
                 self.state, self.coupled_t = COUPLED, gs.coupled_at[p.upper]
                 msgs.append(f"scenario {sc.name}: coupled at {self.coupled_t - self.t0:.1f} s")
-            elif up.mode is not Mode.INTERCEPT:
+            elif up.mode is not StationMode.INTERCEPT:
                 return msgs + self._abort(t, f"{p.upper} left the interception ({up.mode.value})")
-            elif lo.mode is Mode.IDLE:
+            elif lo.mode is StationMode.IDLE:
                 return msgs + self._abort(t, f"{p.lower} went idle")
             elif t - self.t0 > sc.timeout_s:
                 return msgs + self._abort(t, f"no coupling within {sc.timeout_s:g} s")
@@ -217,7 +215,7 @@ class ScenarioRun:
         self.state, self.reason = ABORTED, why
         for n in (self.pair.upper, self.pair.lower):
             st = self.fleet.stations[n]
-            if st.mode in (Mode.INTERCEPT, Mode.GOTO):
+            if st.mode in (StationMode.INTERCEPT, StationMode.GOTO):
                 st.hold()
         self._moving_until = None
         return [f"scenario {self.scenario.name}: aborted, {why}; flying vehicles hold"]

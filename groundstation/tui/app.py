@@ -31,16 +31,10 @@ from groundstation.bus import (
     UiRequest,
     VehicleAction,
 )
-from groundstation.tui.bindings import (
-    ALWAYS,
-    BINDINGS,
-    NUDGE_M,
-    NUDGE_YAW_DEG,
-    replay_bindings,
-)
-from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected, describe
-from groundstation.tui.replay_actions import REPLAY_REFUSAL, ReplayActions
-from groundstation.tui.replay_controls import ReplayControls
+from groundstation.tui.bindings import ALWAYS, BINDINGS, NUDGE_M, NUDGE_YAW_DEG, replay_bindings
+from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected, request_text
+from groundstation.tui.replay.actions import REPLAY_REFUSAL, ReplayActions
+from groundstation.tui.replay.controls import ReplayControls
 from groundstation.tui.status import status_text
 from groundstation.tui.widgets.event_log import EventLog
 from groundstation.tui.widgets.help_screen import HelpScreen
@@ -194,10 +188,10 @@ class QuadlinkApp(ReplayActions, App[None], inherit_bindings=False):
         t = None if self.snapshot is None else self.snapshot.t
         if r.ok:
             self.log_event(
-                t, "info", f"ok: {describe(req)}" + (f" ({r.message})" if r.message else "")
+                t, "info", f"ok: {request_text(req)}" + (f" ({r.message})" if r.message else "")
             )
         else:
-            self.log_event(t, "warning", f"REFUSED {describe(req)}: {r.message}")
+            self.log_event(t, "warning", f"REFUSED {request_text(req)}: {r.message}")
 
     def watch_selected(self, selected: str | None) -> None:
         for col in self.columns():
@@ -230,14 +224,14 @@ class QuadlinkApp(ReplayActions, App[None], inherit_bindings=False):
         t = None if self.snapshot is None else self.snapshot.t
         if self.replay is not None:  # never sent: say so here, whatever path it came by
             if not isinstance(request, Shutdown):
-                self.log_event(t, "warning", f"REFUSED {describe(request)}: {REPLAY_REFUSAL}")
+                self.log_event(t, "warning", f"REFUSED {request_text(request)}: {REPLAY_REFUSAL}")
             return
         try:
             self.client.send(request)
         except Exception as e:
-            self.log_event(t, "error", f"could not send {describe(request)}: {e!r}")
+            self.log_event(t, "error", f"could not send {request_text(request)}: {e!r}")
             return
-        self.log_event(t, "op", describe(request))
+        self.log_event(t, "op", request_text(request))
 
     @on(Request)
     def _request(self, message: Request) -> None:

@@ -29,7 +29,7 @@ class ApplyStaged(Message):
     """Apply every vehicle's staged set point (Enter in a set-point field, or the button)."""
 
 
-def describe(request: UiRequest) -> str:
+def request_text(request: UiRequest) -> str:
     """One line for the log: what the operator asked for, in UI units."""
     if isinstance(request, SetTarget):
         p = request.position

@@ -5,7 +5,7 @@ from __future__ import annotations
 from rich.text import Text
 from textual.widgets import Static
 
-from groundstation.tui.replay_controls import ReplayControls, upcoming
+from groundstation.tui.replay.controls import ReplayControls, upcoming
 
 
 def replay_text(rc: ReplayControls) -> Text:

@@ -1,0 +1,239 @@
+"""`firmware-emu`: the vehicle side from the command line.
+
+firmware-emu list
+firmware-emu sim SCENARIO [--seed N] [--duration S] [--out logs/NAME.mcap]
+                          [--csv FILE] [--plot FILE.png] [--calibration-s S] [--quiet]
+                          [--kp X[,Y,Z]] [--kd X[,Y,Z]] [--hl-rate HZ] [--fw FIELD=VALUE ...]
+firmware-emu compare A.mcap B.mcap [C.mcap ...]   (first = baseline)
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from firmware_emu.cli.sim import cmd_compare, cmd_sim, gain_list
+from firmware_emu.scenarios import scenario_names
+
+
+def _cmd_list(_: argparse.Namespace) -> int:
+    from firmware_emu.scenarios import SCENARIOS
+
+    print("luukkonen2011       open-loop validation profile (Luukkonen 2011 §3), RK4 vs RK45")
+    for name, make in SCENARIOS.items():
+        spec = make()
+        fig = f" [thesis fig {spec.figure}]" if spec.figure else ""
+        print(f"{name:<19} {spec.description}{fig}")
+    return 0
+
+
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from firmware_emu.serve.server import DEFAULT_LINK_DIR, DEFAULT_MOCAP_PORT, ServeOptions, serve
+
+    opts = ServeOptions(
+        vehicles=args.vehicles,
+        protocol=args.protocol,
+        link=args.link,
+        baud=args.baud,
+        devices=list(args.device),
+        scenario=args.scenario,
+        calibration_s=args.calibration_s,
+        link_dir=Path(args.link_dir) if args.link_dir else DEFAULT_LINK_DIR,
+        mocap_port=args.mocap_port or DEFAULT_MOCAP_PORT,
+        log=Path(args.log) if args.log else None,
+        seed=args.seed,
+        duration_s=args.duration,
+        couple=args.couple,
+        scheduling=args.scheduling,
+        reset_cause=args.reset_cause,
+    )
+    return serve(opts)
+
+
+def _cmd_pair_data(args: argparse.Namespace) -> int:
+    from firmware_emu.physics.vehicles import get_vehicle
+    from firmware_emu.scenarios.coupling import static_coupling
+    from firmware_emu.sim.coupling import pair_data
+
+    cs = static_coupling().coupling
+    assert cs is not None
+    data = pair_data(get_vehicle(args.upper), get_vehicle(args.lower), cs)
+    text = data.to_json() + "\n"
+    if args.out:
+        Path(args.out).write_text(text)
+        print(f"wrote {args.out}")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="firmware-emu",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="list the scenarios").set_defaults(func=_cmd_list)
+    s = sub.add_parser("sim", help="run a scenario in lockstep, headless")
+    s.add_argument("scenario", choices=scenario_names())
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--duration", type=float, default=None, help="flight seconds (override)")
+    s.add_argument("--out", default=None, help="MCAP path (default logs/SCENARIO-seedN.mcap)")
+    s.add_argument("--csv", default=None, help="CSV path (default beside the MCAP)")
+    s.add_argument("--plot", default=None, help="PNG path (default beside the MCAP)")
+    s.add_argument(
+        "--calibration-s",
+        type=float,
+        default=None,
+        help="autopilot calibration delay after boot (default 40 s, as the thesis)",
+    )
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    g = s.add_argument_group(
+        "gains and parameters",
+        "Any of these adds a tag to the default file names (logs/SCENARIO-seedN-kp1-hl10…) "
+        "and goes into the log's metadata; compare runs with `firmware-emu compare`.",
+    )
+    g.add_argument(
+        "--kp",
+        type=gain_list,
+        default=None,
+        metavar="X[,Y,Z]",
+        help="ground-station position P gains [1/s²], one number for all axes (> 0; scenario "
+        "default 2,2,2). Coupling scenarios fly their gain schedules (CouplingSpec.schedule, "
+        "joint_schedule), which this does not change; it sets the gains flown outside them",
+    )
+    g.add_argument(
+        "--kd",
+        type=gain_list,
+        default=None,
+        metavar="X[,Y,Z]",
+        help="ground-station position D gains [1/s] (>= 0; scenario default 1.7,1.7,2.4); "
+        "as --kp for coupling scenarios",
+    )
+    g.add_argument(
+        "--hl-rate",
+        type=float,
+        default=None,
+        metavar="HZ",
+        help="high-level (ground-station) loop rate, 10–100 Hz and 200/N (default 20)",
+    )
+    g.add_argument(
+        "--fw",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="onboard autopilot parameter (AutopilotParams field, units in its name, "
+        "e.g. rate_p_us=20,20,70 or angle_p=4,4,2.5) on every vehicle; repeatable; "
+        "same syntax as `replay --override`",
+    )
+    s.set_defaults(func=cmd_sim)
+    c = sub.add_parser(
+        "compare",
+        help="compare runs' results (sim logs): a row per metric, a column per run",
+        description="Reads each log's scenario result and metadata (scenario, seed, gains, "
+        "overrides) and prints one table: a row per criterion and metric, a column per run, "
+        "the first run the baseline. Against it each other run shows the ratio (×, run / "
+        "baseline) where both are finite and the baseline is non-zero, else the difference "
+        "(Δ, run − baseline). For the time series, overlay the runs with "
+        "`groundstation plot A.mcap B.mcap --kind position`.",
+    )
+    c.add_argument(
+        "logs", nargs="+", metavar="LOG.mcap", help="sim logs; the first is the baseline"
+    )
+    c.add_argument(
+        "--match",
+        default=None,
+        metavar="GLOB",
+        help="only metrics whose name matches, e.g. '*.rise_s' or 'quad1.leg1.*'",
+    )
+    c.add_argument(
+        "--changed", action="store_true", help="only rows where some run differs from the baseline"
+    )
+    c.set_defaults(func=cmd_compare)
+    v = sub.add_parser("serve", help="run the vehicles in real time behind virtual serial ports")
+    v.add_argument("--vehicles", type=int, default=1)
+    v.add_argument("--protocol", choices=["v1", "v2"], default="v2")
+    v.add_argument(
+        "--link",
+        choices=["node-to-node", "broadcast", "perfect"],
+        default="node-to-node",
+        help="XBee link model preset",
+    )
+    v.add_argument("--baud", type=int, default=19200)
+    v.add_argument(
+        "--device",
+        action="append",
+        default=[],
+        help="serve on this serial device instead of a pty (once per vehicle)",
+    )
+    v.add_argument(
+        "--scenario",
+        default=None,
+        choices=[n for n in scenario_names() if n != "luukkonen2011"],
+        help="place the vehicles as this scenario does",
+    )
+    v.add_argument(
+        "--calibration-s",
+        type=float,
+        default=40.0,
+        help="IMU calibration delay after boot (default 40 s, as the thesis)",
+    )
+    v.add_argument(
+        "--link-dir",
+        default=None,
+        help="folder for stable per-vehicle symlinks (default /tmp/quadlink-emu)",
+    )
+    v.add_argument("--mocap-port", type=int, default=None, help="UDP port for motion capture")
+    v.add_argument("--log", default=None, help="MCAP path (default logs/emu-TIME.mcap)")
+    v.add_argument("--seed", type=int, default=0)
+    v.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    v.add_argument(
+        "--couple",
+        default=None,
+        metavar="UPPER:LOWER",
+        help="these two vehicles carry the magnetic coupling assembly and can couple in flight "
+        "(magnets, capture, wake), e.g. quad1:quad2",
+    )
+    v.add_argument(
+        "--scheduling",
+        default="normal",
+        choices=["normal", "nice", "fifo"],
+        help="the 200 Hz loop's scheduling class (fifo needs root or CAP_SYS_NICE; "
+        "p99 period error ~5 ms normal vs ~0.1 ms fifo on a loaded 2-core box)",
+    )
+    v.add_argument(
+        "--reset-cause",
+        default="power_on",
+        choices=["power_on", "external", "brown_out", "watchdog"],
+        help="the vehicles boot as after this reset (their telemetry reports it; e.g. watchdog: "
+        "a firmware hang, brown-out: battery sag)",
+    )
+    v.set_defaults(func=_cmd_serve)
+    d = sub.add_parser(
+        "pair-data",
+        help="the numbers the ground station needs of a coupling pair (JSON), from the models",
+    )
+    d.add_argument("--upper", default="horc250", help="vehicle parameter set (default horc250)")
+    d.add_argument("--lower", default="horc250")
+    d.add_argument("--out", default=None, help="write here (default stdout)")
+    d.set_defaults(func=_cmd_pair_data)
+    from firmware_emu.cli.replay import add_command
+
+    add_command(sub)  # firmware-emu replay LOG (firmware_emu/regression/rerun.py)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except KeyError as e:
+        print(f"firmware-emu: {e.args[0]}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

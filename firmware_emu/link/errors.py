@@ -1,0 +1,7 @@
+"""firmware_emu.link.errors."""
+
+from __future__ import annotations
+
+
+class LinkError(ValueError):
+    """Invalid link parameters or a call with time running backwards."""

@@ -1,0 +1,351 @@
+"""One direction of the XBee Series 2 serial radio link (THESIS-NOTES §3, §4.2.2 of the thesis).
+
+Pure core: time ``t`` [s] is an argument, randomness comes from an injected, seeded
+``numpy.random.Generator``; no clock, no I/O. A bidirectional link is two ``LinkModel`` objects.
+
+Pipeline of one byte (each stage is a parameter of ``LinkParams``):
+
+1. **Sender UART → XBee DIN** at 8N1, ``bytes_per_s = baud/10``: bytes written at ``t`` finish
+   arriving one character time ``c = 1/bytes_per_s`` apart, after any bytes still queued. The
+   host-side queue (OS buffer) is unbounded.
+2. **Serial receive buffer** (``buffer_bytes``, ~200 B): holds bytes until their RF packet has
+   been sent over the air. A byte arriving at a full buffer is dropped and counted (the thesis ran
+   without flow control, so nothing throttles the sender).
+3. **Packetisation** (transparent mode): the bytes collected so far become one RF packet when the
+   line has been silent for ``RO`` character times after the last character (default RO = 3), or
+   when ``packet_bytes`` bytes are collected (84 B: ZigBee unicast payload without encryption; 92 B
+   for broadcasts, Digi knowledge base "Maximum payload size"). RO = 0: every byte is a packet.
+4. **RF**: packets are sent one after another; a packet occupies the radio for
+   ``rf_overhead_s + n/rf_bytes_per_s`` (it stays in the buffer meanwhile). The packet is lost if
+   its air time starts inside an outage window, or with probability ``loss_prob``.
+5. **Latency**: the packet reaches the far XBee ``base_latency_s + U(0, jitter_s)`` after its air
+   time ends. Jitter is *uniform*: the thesis gives only a range ("variable, generally on the order
+   of approximately 1 second" for broadcast); a bounded uniform is the least-assuming law for a
+   known range and keeps the maximum latency a hard bound. A serial link never reorders bytes,
+   so each packet arrives no earlier than the previous one: ``arrival = max(sampled, previous)``.
+   With packets closer together than the jitter range this biases the observed latency towards
+   the top of the range (the max of overlapping samples); tests measure it.
+6. **Bit errors**: each delivered bit flips independently with probability ``bit_error_rate``
+   (UART-side corruption; the 802.15.4 frame check sequence turns RF corruption into packet loss,
+   so the XBee presets use 0).
+7. **Far XBee DOUT → receiver UART** (``output_pacing``): the packet's bytes leave one character
+   time apart after any bytes still going out. Store-and-forward therefore adds about one packet of
+   serial time to a continuous stream. The serial transmit buffer is not limited here.
+
+Random outages (optional): an alternating renewal process from ``t = 0``: link-up periods are
+exponential with mean ``1/outage_rate_hz``, outages exponential with mean ``outage_mean_s``.
+Listed ``outages`` windows ``[t_start, t_end)`` apply as well. Both act on the RF air time of a
+packet; with node-to-node latencies that is a few ms after the bytes were written.
+
+Not modelled: half-duplex sharing of the radio between the two directions, MAC retries and route
+discovery delays (folded into ``rf_overhead_s`` and the latency), serial transmit buffer overflow.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections import deque
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from firmware_emu.link.errors import LinkError
+
+_EPS = 1e-9  # tolerance when comparing a due time with ``t`` [s]
+
+
+@dataclass(frozen=True)
+class LinkParams:
+    """One direction of a transparent-mode XBee link. Defaults: XBee hardware defaults at the
+    thesis's 19200 baud with no added latency or loss (see the presets for flight settings).
+
+    Sources: baud 19200 (thesis §4.2.2, chosen for a 10–20 Hz loop); RO = 3 character times and
+    packetisation on RO or a full packet (Digi XBee ZigBee user guide, "Serial-to-RF
+    packetization", RO command); 84-byte unicast payload (Digi KB "Maximum payload size");
+    ~200-byte serial receive buffer (order of magnitude of Digi's small DIN buffers; assumed);
+    RF at the 802.15.4 rate of 250 kbit/s with ~2 ms per packet for CSMA backoff, headers and the
+    MAC acknowledgement (estimate).
+    """
+
+    baud: int = 19200  # serial rate, 8N1 [bit/s]; bytes/s = baud/10
+    base_latency_s: float = 0.0  # fixed latency after the packet's air time [s]
+    jitter_s: float = 0.0  # extra latency ~ U(0, jitter_s) per RF packet [s]
+    loss_prob: float = 0.0  # probability an RF packet is lost [-]
+    bit_error_rate: float = 0.0  # probability a delivered bit is flipped [-]
+    outages: tuple[tuple[float, float], ...] = ()  # windows [t_start, t_end) of no link [s]
+    outage_rate_hz: float = 0.0  # random outages: rate of outage starts [1/s]; 0 = none
+    outage_mean_s: float = 0.0  # random outages: mean duration [s]
+    packetization_chars: float = 3.0  # RO: silence that ends a packet [character times]
+    packet_bytes: int = 84  # largest RF payload [bytes]
+    rf_bytes_per_s: float = 250e3 / 8  # over-the-air payload rate [bytes/s]; inf = instant
+    rf_overhead_s: float = 0.002  # radio busy time per packet beyond the payload [s]
+    buffer_bytes: int | None = 200  # serial receive buffer [bytes]; None = unlimited
+    output_pacing: bool = True  # far XBee re-serialises at the baud rate (False: a wire)
+
+    def __post_init__(self) -> None:
+        if self.baud <= 0:
+            raise LinkError(f"baud must be positive, got {self.baud}")
+        if self.base_latency_s < 0 or self.jitter_s < 0:
+            raise LinkError("latency and jitter must be >= 0 s")
+        for name in ("loss_prob", "bit_error_rate"):
+            v = getattr(self, name)
+            if not 0.0 <= v <= 1.0:
+                raise LinkError(f"{name} must be in [0, 1], got {v}")
+        for a, b in self.outages:
+            if not b >= a:
+                raise LinkError(f"outage window ({a}, {b}) must have t_end >= t_start")
+        if self.outage_rate_hz < 0 or self.outage_mean_s < 0:
+            raise LinkError("outage rate and mean duration must be >= 0")
+        if self.outage_rate_hz > 0 and self.outage_mean_s <= 0:
+            raise LinkError("random outages need outage_mean_s > 0")
+        if self.packetization_chars < 0 or self.packet_bytes < 1:
+            raise LinkError("packetization_chars must be >= 0 and packet_bytes >= 1")
+        if self.rf_bytes_per_s <= 0 or self.rf_overhead_s < 0:
+            raise LinkError("rf_bytes_per_s must be > 0 and rf_overhead_s >= 0")
+        if self.buffer_bytes is not None and self.buffer_bytes < 1:
+            raise LinkError("buffer_bytes must be >= 1 or None")
+
+    @property
+    def bytes_per_s(self) -> float:
+        """Serial byte rate for 8N1 framing (start + 8 data + stop bits) [bytes/s]."""
+        return self.baud / 10.0
+
+    @property
+    def char_s(self) -> float:
+        """One character time on the serial line [s]."""
+        return 10.0 / self.baud
+
+
+def node_to_node(baud: int = 19200) -> LinkParams:
+    """XBee pair in node-to-node (unicast) mode, as flown in the thesis.
+
+    Latency 5–8 ms after the air time (uniform): the thesis says node-to-node "eliminates" the
+    broadcast latency, so a few ms of firmware and radio processing. No loss: unicast is
+    acknowledged and retried by the MAC, and the thesis found packet loss "not a current system
+    constraint". End to end a 16-byte frame still takes ~25 ms, mostly serial time.
+    """
+    return LinkParams(baud=baud, base_latency_s=0.005, jitter_s=0.003)
+
+
+def broadcast(baud: int = 19200) -> LinkParams:
+    """XBee pair in broadcast mode: 0.6–1.4 s latency (uniform, mean 1.0 s for sparse packets),
+    the thesis's "variable, but generally on the order of approximately 1 second". 1 % loss:
+    broadcasts have no end-to-end acknowledgement or retry (assumed value). 92-byte payload."""
+    return LinkParams(baud=baud, base_latency_s=0.6, jitter_s=0.8, loss_prob=0.01, packet_bytes=92)
+
+
+def perfect(baud: int = 19200) -> LinkParams:
+    """A serial cable at the same baud: one UART hop, byte k of a write at ``t`` arrives at
+    ``t + (k+1)/bytes_per_s``; no packetisation, no radio, no buffer limit, no loss."""
+    return LinkParams(
+        baud=baud,
+        packetization_chars=0.0,
+        packet_bytes=1,
+        rf_bytes_per_s=math.inf,
+        rf_overhead_s=0.0,
+        buffer_bytes=None,
+        output_pacing=False,
+    )
+
+
+PRESETS: dict[str, LinkParams] = {
+    "node-to-node": node_to_node(),
+    "broadcast": broadcast(),
+    "perfect": perfect(),
+}
+
+
+@dataclass
+class LinkStats:
+    """Counters of one link direction. Latency is per delivered byte, from the ``send`` time."""
+
+    bytes_sent: int = 0
+    bytes_delivered: int = 0
+    bytes_lost_loss: int = 0  # in RF packets lost at random
+    bytes_lost_outage: int = 0  # in RF packets sent during an outage
+    bytes_dropped_overflow: int = 0  # arrived at a full serial receive buffer
+    bit_errors: int = 0  # bits flipped in scheduled bytes
+    packets: int = 0  # RF packets formed
+    packets_lost: int = 0  # to loss or outage
+    latency_sum_s: float = 0.0  # [s]
+    latency_max_s: float = 0.0  # [s]
+
+    @property
+    def latency_mean_s(self) -> float:
+        """Mean latency of delivered bytes [s]; NaN before the first delivery."""
+        if self.bytes_delivered == 0:
+            return math.nan
+        return self.latency_sum_s / self.bytes_delivered
+
+    @property
+    def bytes_lost(self) -> int:
+        """All bytes that will never be delivered."""
+        return self.bytes_lost_loss + self.bytes_lost_outage + self.bytes_dropped_overflow
+
+
+class LinkModel:
+    """One direction of the link: ``send`` bytes at ``t``, ``receive`` what has arrived by ``t``.
+
+    Times passed to ``send`` and ``receive`` must not decrease. Four independent random streams
+    (loss, jitter, bit errors, outages) are spawned from ``rng``, so switching one effect on or
+    off does not change the draws of the others.
+    """
+
+    def __init__(self, params: LinkParams, rng: np.random.Generator) -> None:
+        self.params = params
+        self.stats = LinkStats()
+        self._rng_loss, self._rng_jitter, self._rng_ber, self._rng_outage = rng.spawn(4)
+        self._c = params.char_s
+        self._ro_s = params.packetization_chars * self._c
+        self._now = -math.inf
+        self._uart_free = -math.inf  # sender UART busy until [s]
+        self._last_char_end = -math.inf  # end of the last character into the XBee [s]
+        self._open: bytearray = bytearray()  # bytes of the packet being collected
+        self._open_sent: list[float] = []  # their send times [s]
+        self._in_service: deque[tuple[float, int]] = deque()  # (air end [s], bytes) in buffer
+        self._buffered = 0  # bytes of closed packets still in the buffer
+        self._rf_free = -math.inf  # radio busy until [s]
+        self._last_arrival = -math.inf  # arrival of the last packet at the far XBee [s]
+        self._dout_free = -math.inf  # far UART busy until [s]
+        self._due: deque[tuple[float, int, float]] = deque()  # (due [s], byte, send time [s])
+        self._outage_starts: list[float] = []
+        self._outage_ends: list[float] = []
+        self._outage_horizon = 0.0  # random outages generated up to here [s]
+
+    # ------------------------------------------------------------------ public API
+    def send(self, t: float, data: bytes) -> None:
+        """The sender writes ``data`` to its serial port at time ``t`` [s]."""
+        self._advance(t)
+        n = len(data)
+        if n == 0:
+            return
+        self.stats.bytes_sent += n
+        start = max(t, self._uart_free)
+        bps = self.params.bytes_per_s
+        limit = self.params.buffer_bytes
+        for k in range(n):
+            end = start + (k + 1) / bps
+            self._char_arrives(end, data[k], t, limit)
+        self._uart_free = start + n / bps
+
+    def receive(self, t: float) -> bytes:
+        """All bytes due by time ``t`` [s], in order, removed from the link."""
+        self._advance(t)
+        if self._open and t >= self._last_char_end + self._ro_s:
+            self._close(self._last_char_end + self._ro_s)
+        out = bytearray()
+        due = self._due
+        st = self.stats
+        while due and due[0][0] <= t + _EPS:
+            when, b, sent = due.popleft()
+            out.append(b)
+            lat = when - sent
+            st.latency_sum_s += lat
+            if lat > st.latency_max_s:
+                st.latency_max_s = lat
+        st.bytes_delivered += len(out)
+        return bytes(out)
+
+    def pending(self) -> int:
+        """Bytes sent and neither delivered nor known lost yet."""
+        st = self.stats
+        return st.bytes_sent - st.bytes_delivered - st.bytes_lost
+
+    def next_due(self) -> float | None:
+        """Due time of the next scheduled byte [s], or None (bytes still being packetised are
+        not scheduled until their packet closes)."""
+        return self._due[0][0] if self._due else None
+
+    # ------------------------------------------------------------------ internals
+    def _advance(self, t: float) -> None:
+        if t < self._now - _EPS:
+            raise LinkError(f"time went backwards: t={t} after t={self._now}; pass increasing t")
+        self._now = max(self._now, t)
+
+    def _char_arrives(self, end: float, byte: int, t_sent: float, limit: int | None) -> None:
+        """A character finishes arriving at the XBee at ``end``."""
+        if self._open and end - self._c >= self._last_char_end + self._ro_s:
+            self._close(self._last_char_end + self._ro_s)  # line was silent for RO
+        self._last_char_end = end
+        svc = self._in_service
+        while svc and svc[0][0] <= end:
+            self._buffered -= svc.popleft()[1]
+        if limit is not None and self._buffered + len(self._open) >= limit:
+            self.stats.bytes_dropped_overflow += 1
+            return
+        self._open.append(byte)
+        self._open_sent.append(t_sent)
+        if len(self._open) >= self.params.packet_bytes or self._ro_s == 0.0:
+            self._close(end)
+
+    def _close(self, t_close: float) -> None:
+        """The open packet becomes an RF packet at ``t_close`` [s]."""
+        p = self.params
+        data, sent = self._open, self._open_sent
+        self._open, self._open_sent = bytearray(), []
+        n = len(data)
+        st = self.stats
+        st.packets += 1
+        air_start = max(t_close, self._rf_free)
+        air_end = air_start + p.rf_overhead_s + n / p.rf_bytes_per_s
+        self._rf_free = air_end
+        self._in_service.append((air_end, n))
+        self._buffered += n
+        # Draw every enabled effect for every packet, so the streams stay aligned.
+        lost = p.loss_prob > 0.0 and float(self._rng_loss.random()) < p.loss_prob
+        jitter = float(self._rng_jitter.uniform(0.0, p.jitter_s)) if p.jitter_s > 0 else 0.0
+        if self._in_outage(air_start):
+            st.packets_lost += 1
+            st.bytes_lost_outage += n
+            return
+        if lost:
+            st.packets_lost += 1
+            st.bytes_lost_loss += n
+            return
+        arrival = max(air_end + p.base_latency_s + jitter, self._last_arrival)
+        self._last_arrival = arrival
+        if p.bit_error_rate > 0.0:
+            self._flip_bits(data)
+        if p.output_pacing:
+            out_start = max(arrival, self._dout_free)
+            self._dout_free = out_start + n * self._c
+            for j in range(n):
+                self._due.append((out_start + (j + 1) * self._c, data[j], sent[j]))
+        else:
+            for j in range(n):
+                self._due.append((arrival, data[j], sent[j]))
+
+    def _flip_bits(self, data: bytearray) -> None:
+        nbits = 8 * len(data)
+        k = int(self._rng_ber.binomial(nbits, self.params.bit_error_rate))
+        if k == 0:
+            return
+        for pos in self._rng_ber.choice(nbits, size=k, replace=False).tolist():
+            data[pos >> 3] ^= 1 << (pos & 7)
+        self.stats.bit_errors += k
+
+    def _in_outage(self, s: float) -> bool:
+        if any(a <= s < b for a, b in self.params.outages):
+            return True
+        p = self.params
+        if p.outage_rate_hz <= 0.0 or s < 0.0:
+            return False
+        while self._outage_horizon <= s:
+            a = self._outage_horizon + float(self._rng_outage.exponential(1.0 / p.outage_rate_hz))
+            b = a + float(self._rng_outage.exponential(p.outage_mean_s))
+            self._outage_starts.append(a)
+            self._outage_ends.append(b)
+            self._outage_horizon = b
+        i = bisect.bisect_right(self._outage_starts, s) - 1
+        return i >= 0 and s < self._outage_ends[i]
+
+
+def random_outage_windows(
+    params: LinkParams, rng: np.random.Generator, t_end: float
+) -> list[tuple[float, float]]:
+    """The random outage windows a ``LinkModel(params, rng)`` would use up to ``t_end`` [s]
+    (same spawn order), for plots and tests."""
+    model = LinkModel(replace(params, outages=()), rng)
+    model._in_outage(t_end)
+    return list(zip(model._outage_starts, model._outage_ends, strict=True))

@@ -1,0 +1,18 @@
+"""`firmware-emu serve`: the world in real time behind one virtual serial port per vehicle, motion
+capture over UDP, and its log.
+"""
+
+from firmware_emu.serve.log import FLUSH_DEFER_MAX_S, FLUSH_SLACK_S, ServeLog
+from firmware_emu.serve.ports import loop_report
+from firmware_emu.serve.server import DEFAULT_LINK_DIR, DEFAULT_MOCAP_PORT, ServeOptions, serve
+
+__all__ = [
+    "DEFAULT_LINK_DIR",
+    "DEFAULT_MOCAP_PORT",
+    "FLUSH_DEFER_MAX_S",
+    "FLUSH_SLACK_S",
+    "ServeLog",
+    "ServeOptions",
+    "loop_report",
+    "serve",
+]

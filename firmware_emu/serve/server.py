@@ -1,0 +1,251 @@
+"""`firmware-emu serve`: the world in real time, one virtual serial port per vehicle.
+
+A thin shell around the same cores the lockstep runner uses (World, Firmware, LinkModel):
+it owns the clock, the ptys (or real serial devices), the motion-capture UDP socket and the
+MCAP log; it decides nothing. Each 5 ms tick:
+
+  port bytes → uplink LinkModel → Firmware.receive (parser → autopilot) → acks ┐
+  Firmware.outgoing (telemetry 10 Hz, heartbeat 1 Hz) ─────────────────────────┴→ downlink
+  World.step (IMU → autopilot → pulses → plant at 1 kHz) → downlink bytes → port
+
+Motion capture (ATT_POS_MOCAP) goes out at 100 Hz to a loopback UDP port. SIGINT/SIGTERM stop
+the loop; the log is closed and the symlinks removed on the way out.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gc
+import signal
+import socket
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from firmware_emu.autopilot.comms import Firmware, FirmwareConfig
+from firmware_emu.autopilot.params import autopilot_params_for
+from firmware_emu.coupling.mechanics import CouplingConfig
+from firmware_emu.link.model import PRESETS, LinkModel
+from firmware_emu.physics.dynamics import Plant
+from firmware_emu.physics.imu import ImuParams
+from firmware_emu.physics.vehicles import HORC250, VehicleParams
+from firmware_emu.scenarios import get_scenario
+from firmware_emu.serve.log import ServeLog
+from firmware_emu.serve.ports import Port, StopFlag, loop_report
+from firmware_emu.sim.coupling import world_coupling
+from firmware_emu.sim.world import World, WorldConfig
+from groundstation.mocap.mavlink import MocapEncoder
+from groundstation.protocol.messages import ResetCause
+from groundstation.runtime.loop import EMULATOR_RT_PRIORITY, apply_scheduling
+
+DEFAULT_MOCAP_PORT = 14560
+DEFAULT_LINK_DIR = Path("/tmp/quadlink-emu")
+
+
+@dataclass
+class ServeOptions:
+    vehicles: int = 1
+    protocol: str = "v2"
+    link: str = "node-to-node"
+    baud: int = 19200
+    devices: list[str] = field(default_factory=list)
+    scenario: str | None = None
+    calibration_s: float = 40.0
+    link_dir: Path = DEFAULT_LINK_DIR
+    mocap_host: str = "127.0.0.1"
+    mocap_port: int = DEFAULT_MOCAP_PORT
+    log: Path | None = None
+    seed: int = 0
+    duration_s: float | None = None  # stop by itself after this long (tests, benchmarks)
+    couple: str | None = None  # "UPPER:LOWER": these two carry the coupling assembly
+    # "normal" | "nice" | "fifo": on a loaded machine the loop's late ticks are late wake-ups
+    # from sleep (the scheduler runs something else); SCHED_FIFO, where privileges allow,
+    # takes the p99 period error from ~3-6 ms to well under 1 ms (benchmarks/serve_loop.py)
+    scheduling: str = "normal"
+    # what reset every vehicle's MCU before this boot, as its telemetry reports it:
+    # "power_on" | "external" | "brown_out" | "watchdog" (emulates a reboot after a hang)
+    reset_cause: str = "power_on"
+
+
+def coupling_for(opts: ServeOptions, names: list[str]) -> tuple[CouplingConfig | None, bool]:
+    """(the world's coupling, wake on?) from the scenario or ``--couple UPPER:LOWER``."""
+    spec = get_scenario(opts.scenario) if opts.scenario else None
+    if spec is not None and spec.coupling is not None and opts.couple is None:
+        return world_coupling(spec.coupling), spec.coupling.wake
+    if opts.couple is None:
+        return None, False
+    parts = opts.couple.split(":")
+    if len(parts) != 2 or parts[0] == parts[1] or not set(parts) <= set(names):
+        raise ValueError(
+            f"--couple wants UPPER:LOWER, two of {', '.join(names)}; got {opts.couple!r}"
+        )
+    return CouplingConfig(upper=parts[0], lower=parts[1]), True
+
+
+def serve(opts: ServeOptions) -> int:
+    """Run until a signal (or ``duration_s``); returns the exit status."""
+    try:  # first: the log's writer thread, started below, inherits it
+        scheduling = apply_scheduling(opts.scheduling, EMULATOR_RT_PRIORITY)
+    except ValueError as e:
+        print(f"firmware-emu: {e}", file=sys.stderr)
+        return 2
+    rng = np.random.default_rng(opts.seed)
+    spec = get_scenario(opts.scenario) if opts.scenario else None
+    setups = (
+        [(v.name, v.params, v.start, v.yaw) for v in spec.vehicles]
+        if spec is not None
+        else [(f"quad{i + 1}", HORC250, (0.0, 1.5 * i, 0.0), 0.0) for i in range(opts.vehicles)]
+    )
+    try:
+        coupling, wake = coupling_for(opts, [n for n, *_ in setups])
+    except ValueError as e:
+        print(f"firmware-emu: {e}", file=sys.stderr)
+        return 2
+    world = World(WorldConfig(wake=wake), rng, coupling=coupling)
+    if opts.devices and len(opts.devices) != len(setups):
+        print(f"firmware-emu: {len(setups)} vehicles but {len(opts.devices)} --device given",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    imu = spec.imu if spec is not None else ImuParams()
+    preset = PRESETS[opts.link]
+    from dataclasses import replace
+
+    link_params = replace(preset, baud=opts.baud)
+    try:
+        cause = ResetCause[opts.reset_cause.upper()]
+    except KeyError:
+        print(f"firmware-emu: unknown reset cause {opts.reset_cause!r}", file=sys.stderr)
+        return 2
+    fws: dict[str, Firmware] = {}
+    ports: dict[str, Port] = {}
+    up: dict[str, LinkModel] = {}
+    down: dict[str, LinkModel] = {}
+    mocap: dict[str, MocapEncoder] = {}
+    for i, (name, params, start, yaw) in enumerate(setups):
+        ap = autopilot_params_for(params, calibration_delay_s=opts.calibration_s)
+        v = world.add_vehicle(name, params, start, yaw, imu, ap)
+        fw_cfg = FirmwareConfig(protocol=opts.protocol, baud=opts.baud, reset_cause=cause)
+        fws[name] = Firmware(v.autopilot, fw_cfg)
+        up[name] = LinkModel(link_params, rng.spawn(1)[0])
+        down[name] = LinkModel(link_params, rng.spawn(1)[0])
+        dev = opts.devices[i] if opts.devices else None
+        ports[name] = Port(name, dev, opts.baud, opts.link_dir)
+        mocap[name] = MocapEncoder(i + 1)
+    log_path = opts.log or Path("logs") / time.strftime("emu-%Y%m%d-%H%M%S.mcap")
+    log = ServeLog(log_path, metadata={"source": "firmware-emu serve", "protocol": opts.protocol,
+                                     "link": opts.link, "seed": str(opts.seed),
+                                     "scheduling": scheduling})  # fmt: skip
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    mocap_addr = (opts.mocap_host, opts.mocap_port)
+    for name, p in ports.items():
+        link = f" -> {p.symlink}" if p.symlink else ""
+        print(f"{name} {p.path}{link}")
+    print(f"mocap udp://{opts.mocap_host}:{opts.mocap_port} (MAVLink ATT_POS_MOCAP)")
+    print(f"log {log_path}")
+    if scheduling != "normal":
+        print(f"scheduling {scheduling}")
+    if coupling is not None:
+        wake_on = "on" if wake else "off"
+        print(f"coupling {coupling.upper} above {coupling.lower} (magnets, wake {wake_on})")
+    for name, fw in fws.items():
+        log.fw_setup(0.0, name, fw)
+    boundary: dict[str, tuple[bytes, bytes]] = {}  # this tick's firmware rx/reply (fw/trace)
+    print("ready", flush=True)
+    _warm_up(setups[0][1])
+    gc.collect()
+    gc.freeze()  # the setup's objects (numba, numpy, the world) out of the collector's way
+    stop = StopFlag()
+    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    dt = world.config.ll_dt
+    periods: list[float] = []
+    busy: list[float] = []  # [s] per tick: its work (and flush), start to sleep
+    cpu: list[float] = []  # [s] per tick: the loop thread's CPU time in it
+    overruns = 0
+    t_wall0 = time.monotonic()
+    log.writer.clock_origin(t_wall0)  # world time 0 (the ground station's log has its own)
+    tick_start = t_wall0
+    cpu_start = time.thread_time()
+    k = 0
+    try:
+        while not stop.flag:
+            t = world.t
+            if opts.duration_s is not None and t >= opts.duration_s:
+                break
+            for name, fw in fws.items():
+                rx = ports[name].read()
+                if rx:
+                    up[name].send(t, rx)
+                    log.raw(t, name, "rx", rx)
+                data = up[name].receive(t)
+                reply = fw.receive(t, data) + fw.outgoing(t)
+                if reply:
+                    down[name].send(t, reply)
+                boundary[name] = (data, reply)
+            world.step()
+            k += 1
+            if world.events:  # contacts: captures and failed attempts
+                for te, text in world.events:
+                    log.event(te, text)
+                    print(f"t={te:.3f} {text}", flush=True)
+                world.events.clear()
+            for name, v in world.vehicles.items():
+                log.fw_trace(t, name, *boundary[name], v.last_imu, v.pulses_us)
+            for name in fws:
+                tx = down[name].receive(world.t)
+                if tx:
+                    ports[name].write(tx)
+                    log.raw(world.t, name, "tx", tx)
+            if k % 2 == 0:  # 100 Hz: motion capture and the truth log
+                for name, v in world.vehicles.items():
+                    y = v.state
+                    pkt = mocap[name].encode(world.t, (y[0], y[1], y[2]), y[6], y[7], y[8])
+                    with contextlib.suppress(OSError):
+                        sock.sendto(pkt, mocap_addr)
+                    log.vehicle_sample(world.t, name, v)
+            if k % 20 == 0:
+                for name, v in world.vehicles.items():
+                    log.autopilot_status(world.t, name, v.autopilot.status(world.t))
+            if k % 200 == 0:
+                for name, fw in fws.items():
+                    log.link_stats(world.t, name, fw.counters, up[name].stats,
+                                   down[name].stats, ports[name].dropped)  # fmt: skip
+            # real-time pacing: world time follows the wall clock
+            due = t_wall0 + k * dt
+            now = time.monotonic()
+            if log.tick_done(now, due - now):  # the ~1 s chunk flush, in this tick's slack
+                now = time.monotonic()
+            busy.append(now - tick_start)
+            cpu.append(time.thread_time() - cpu_start)
+            if now < due:
+                time.sleep(due - now)
+            elif now - due > 0.25:  # far behind (a stall): resynchronise, do not burst
+                overruns += 1
+                t_wall0 = now - k * dt
+                # world time now lags the clock origin logged at the start by this much
+                log.event(world.t, f"stall: world time resynchronised {now - due:.3f} s late")
+            tick_start = time.monotonic()
+            cpu_start = time.thread_time()
+            periods.append(tick_start)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        for p in ports.values():
+            p.close()
+        sock.close()
+        if len(periods) > 2:
+            msg = loop_report(periods, busy, dt, overruns, cpu)
+            log.event(world.t, msg)
+            print(msg, flush=True)
+        log.close()
+        print(f"stopped at t = {world.t:.2f} s; log {log_path}", flush=True)
+    return 0
+
+
+def _warm_up(params: VehicleParams) -> None:
+    """Load the compiled integrator (numba cache) before the clock starts: the first call
+    costs 100–300 ms, which would otherwise be the loop's first, badly late, tick."""
+    scratch = Plant(params, Plant.hover_state(params, 1.0))
+    scratch.step([params.hover_pulse_us] * params.n_rotors, 0.005)

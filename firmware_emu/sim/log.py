@@ -1,0 +1,171 @@
+"""What the lockstep runner logs, mapped onto the MCAP topics of groundstation.mcaplog.
+
+A thin shell over `LogWriter`: it turns the runner's objects into payloads. Simulated time
+in seconds becomes integer nanoseconds of log time.
+
+The firmware boundary (`fw_setup` once, `fw_trace` every 200 Hz tick: bytes in after the link
+model, reply bytes, IMU sample, ESC pulses) makes a log replayable by `firmware-emu replay`,
+lockstep and serve alike. ``fw_trace=False`` leaves it out (smaller, slightly faster logs).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import IO, Any
+
+from firmware_emu.autopilot.comms import Firmware
+from firmware_emu.physics.dynamics import N_RIGID
+from firmware_emu.physics.imu import ImuSample
+from firmware_emu.scenarios.base import ScenarioResult
+from firmware_emu.sim.trace import setup_payload, trace_payload
+from firmware_emu.sim.world import SimVehicle
+from groundstation.mcaplog import payloads
+from groundstation.mcaplog.schemas.registry import LogLevel
+from groundstation.mcaplog.topics import SCENARIO_RESULT_TOPIC, VehicleTopics
+from groundstation.mcaplog.writer import DEFAULT_CHUNK_SIZE, LogWriter
+from groundstation.mocap.frame import MocapFrame
+from groundstation.station.types import StationTick
+
+
+def ns(t: float) -> int:
+    return max(0, round(t * 1e9))
+
+
+def _plain(obj: Any) -> Any:
+    if isinstance(obj, enum.Enum):
+        return obj.name if isinstance(obj.value, int) else obj.value
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, list | tuple):
+        return [_plain(v) for v in obj]
+    return obj
+
+
+def wire_number(x: float) -> float | str:
+    """A result number for JSON: non-finite ones as "inf", "-inf" or "nan" (a step that never
+    settled, a leg not reached), which JSON cannot carry and would otherwise log as null."""
+    return x if math.isfinite(x) else str(float(x))
+
+
+class SimLog:
+    """Every record a lockstep run produces, into one MCAP file."""
+
+    def __init__(
+        self,
+        path: Path,
+        metadata: dict[str, str] | None = None,
+        *,
+        clock: Callable[[], float] = time.monotonic,
+        opener: Callable[[Path], IO[bytes]] | None = None,
+        chunk_size: int = DEFAULT_CHUNK_SIZE,
+        fw_trace: bool = True,
+    ) -> None:
+        """``clock`` decides when the writer ends a chunk (~1 s of it), ``chunk_size`` when a
+        write does; ``opener`` opens the file (a real-time shell passes a background-thread
+        file, see `ServeLog`)."""
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.path = path
+        self.writer = LogWriter(
+            path, chunk_size=chunk_size, metadata=metadata, clock=clock, opener=opener
+        )
+        self._topics: dict[str, VehicleTopics] = {}
+        self.record_fw_trace = fw_trace
+
+    def topics(self, name: str) -> VehicleTopics:
+        t = self._topics.get(name)
+        if t is None:
+            t = self._topics[name] = VehicleTopics.of(name)
+        return t
+
+    def event(self, t: float, message: str, level: LogLevel = LogLevel.INFO) -> None:
+        self.writer.event(ns(t), message, level)
+
+    def vehicle_sample(self, t: float, name: str, v: SimVehicle) -> None:
+        tp = self.topics(name)
+        y = v.state
+        tn = ns(t)
+        self.writer.write(tp.truth_pose, tn, payloads.pose_in_frame(tn, y[0:3], *y[6:9]))
+        self.writer.write(
+            tp.truth_state,
+            tn,
+            payloads.vehicle_state(t, y[0:3], y[3:6], y[6:9], y[9:12], y[N_RIGID:]),
+        )
+        s = v.last_imu
+        if s is not None:
+            self.writer.write(
+                tp.imu,
+                tn,
+                {
+                    "t": s.t,
+                    "roll": s.roll,
+                    "pitch": s.pitch,
+                    "yaw": s.yaw,
+                    "p": s.p,
+                    "q": s.q,
+                    "r": s.r,
+                },
+            )
+        self.writer.write(tp.motors, tn, {"t": t, "pulses_us": list(v.pulses_us)})
+
+    def fw_setup(self, t: float, name: str, fw: Firmware) -> None:
+        """How the firmware twin was built (for `firmware-emu replay`)."""
+        if self.record_fw_trace:
+            self.writer.write(self.topics(name).fw_config, ns(t), setup_payload(name, fw))
+
+    def fw_trace(
+        self,
+        t: float,
+        name: str,
+        rx: bytes,
+        reply: bytes,
+        imu: ImuSample | None,
+        pulses: Sequence[float],
+    ) -> None:
+        """The firmware boundary of the tick that started at ``t``: bytes in (after the link
+        model), their reply, the IMU sample in and the pulses out."""
+        if self.record_fw_trace:
+            self.writer.write(
+                self.topics(name).fw_trace, ns(t), trace_payload(t, rx, reply, imu, pulses)
+            )
+
+    def hl_tick(self, t: float, name: str, frame: MocapFrame, tick: StationTick) -> None:
+        tp = self.topics(name)
+        tn = ns(t)
+        self.writer.write(tp.mocap_pose, tn, payloads.pose_in_frame(tn, frame.position, 0, 0,
+                                                                    frame.yaw))  # fmt: skip
+        if tick.hl is not None:
+            self.writer.write(tp.hl_command, tn, payloads.hl_command_from_output(tick.hl))
+        self.writer.write(tp.setpoint, tn, payloads.setpoint(tick.setpoint))
+
+    def autopilot_status(self, t: float, name: str, status: object) -> None:
+        self.writer.write(self.topics(name).autopilot, ns(t), _plain(status))
+
+    def result(self, t: float, result: ScenarioResult) -> None:
+        self.writer.write(
+            SCENARIO_RESULT_TOPIC,
+            ns(t),
+            {
+                "name": result.name,
+                "seed": result.seed,
+                "passed": result.passed,
+                "metrics": {k: wire_number(v) for k, v in result.metrics.items()},
+                "criteria": [
+                    {
+                        "name": c.name,
+                        "value": wire_number(c.value),
+                        "limit": c.limit,
+                        "op": c.op,
+                        "ok": c.ok,
+                    }
+                    for c in result.criteria
+                ],
+            },
+        )
+
+    def close(self) -> None:
+        self.writer.close()

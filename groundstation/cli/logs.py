@@ -1,0 +1,208 @@
+"""CLI plumbing for the log commands: `log info`, `log recover`, `plot`, `replay`.
+
+`log info GS.mcap --truth EMU.mcap` also prints, per vehicle, how the station's estimates
+compare with the emulator's truth over the whole run (`replay_truth`: lag and RMS errors).
+
+Thin: argument handling and printing; the work is in `mcaplog.recover`, `plots` and `replay`.
+Every command that reads a log first passes it through `usable_log`, so a log whose writer
+died (no footer) is recovered on the fly into a temporary file, and the user is told.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from groundstation.mcaplog.errors import McapLogError
+from groundstation.mcaplog.recover import default_output, recover, usable_log
+
+
+def open_logs(paths: list[str]) -> list[Path]:
+    """Each log as a readable path, recovering incomplete ones on the fly (and saying so)."""
+    out: list[Path] = []
+    for p in paths:
+        usable, report = usable_log(p)
+        if report is not None:
+            print(
+                f"note: {p} is incomplete (its writer did not finish it); recovered "
+                f"{report.messages} messages ({report.span_s:.3f} s) into {usable}. "
+                f"To keep the fix: groundstation log recover {p}",
+                file=sys.stderr,
+            )
+        out.append(usable)
+    return out
+
+
+def cmd_recover(args: argparse.Namespace) -> int:
+    dst = Path(args.output) if args.output else default_output(args.log)
+    try:
+        report = recover(args.log, dst)
+    except McapLogError as e:
+        print(f"groundstation: {e}", file=sys.stderr)
+        return 2
+    for line in report.lines():
+        print(line)
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from groundstation.cli.logs import _cmd_log_info
+    from groundstation.mcaplog.recover import is_complete
+
+    path = Path(args.log)
+    if not path.is_file():
+        print(f"groundstation: no such log file: {path}", file=sys.stderr)
+        return 2
+    truth = getattr(args, "truth", None)
+    if truth is not None and not Path(truth).is_file():
+        print(f"groundstation: no such log file: {truth}", file=sys.stderr)
+        return 2
+    if is_complete(path):
+        rc = _cmd_log_info(args)
+        usable = path
+    else:
+        print(f"file:      {path}  (incomplete: shown from its recovered chunks)")
+        (usable,) = open_logs([str(path)])
+        rc = _cmd_log_info(argparse.Namespace(**{**vars(args), "log": str(usable)}))
+    if rc == 0 and truth is not None:
+        for line in truth_lines([usable, *open_logs([truth])]):
+            print(line)
+    return rc
+
+
+def truth_lines(paths: list[Path]) -> list[str]:
+    """Per vehicle: the station's estimates against the truth over the whole run."""
+    from groundstation.mcaplog.reader import summary
+    from groundstation.replay.client import merged_messages
+    from groundstation.replay.tracks import truth_tracks
+
+    streams = ("/truth/state", "/station", "/mocap/pose")
+    msgs, aligned = merged_messages(
+        paths, lambda path: [t for t in summary(path).channels if t.endswith(streams)]
+    )
+    vehicles = sorted({m.topic.split("/")[1] for m in msgs})
+    tracks = truth_tracks(msgs, vehicles, estimate_offset=not aligned)
+    if not tracks:
+        return ["estimate vs truth: no vehicle has both truth/state and station records"]
+    how = "the logs' clocks" if aligned else "truth clock shifted to the station's"
+    out = [f"estimate vs truth (whole run; {how}):"]
+    for name, tr in sorted(tracks.items()):
+        n = tr.whole_run()
+        p, v = n.position, n.velocity
+        lag_p = "-" if p.lag_s is None else f"{p.lag_s * 1e3:.1f} ms"
+        lag_v = "-" if v.lag_s is None else f"{v.lag_s * 1e3:.1f} ms"
+        out.append(
+            f"  {name}: position lag {lag_p}, RMS {p.rms * 1e3:.2f} mm "
+            f"(at lag 0: {p.rms_at_zero * 1e3:.2f} mm){_why(p.why)}; velocity lag {lag_v}, "
+            f"RMS {v.rms:.4f} m/s (at 0: {v.rms_at_zero:.4f} m/s){_why(v.why)}; "
+            f"clock offset {tr.clock_offset_s:+.4f} s, {p.samples} estimates"
+        )
+    return out
+
+
+def _why(why: str) -> str:
+    return f" [{why}]" if why else ""
+
+
+def register(sub: Any, log_sub: Any) -> None:
+    """Add `log recover`, `plot` and `replay` (and the recovering `log info`) to the parser."""
+    rec = log_sub.add_parser("recover", help="salvage a log whose writer died")
+    rec.add_argument("log")
+    rec.add_argument("-o", "--output", default=None, help="default: LOG.recovered.mcap")
+    rec.set_defaults(func=cmd_recover)
+    from groundstation.figures.data import KINDS
+
+    pl = sub.add_parser("plot", help="figures from logs (several logs are overlaid)")
+    pl.add_argument("logs", nargs="+", metavar="LOG.mcap")
+    pl.add_argument("--out", required=True, help="PNG to write")
+    pl.add_argument("--kind", default="position", choices=KINDS)
+    pl.add_argument("--vehicle", action="append", default=[], help="only this vehicle")
+    pl.add_argument("--title", default="")
+    pl.add_argument("--no-events", dest="events", action="store_false", help="do not mark events")
+    pl.set_defaults(func=cmd_plot)
+    rp = sub.add_parser("replay", help="the TUI fed from logs (several merge on one timeline)")
+    rp.add_argument("logs", nargs="+", metavar="LOG.mcap")
+    rp.add_argument("--speed", type=float, default=1.0, help="0.1 to 50 (default 1)")
+    rp.add_argument("--start", type=float, default=0.0, help="seek to this time [s]")
+    rp.set_defaults(func=cmd_replay)
+    info = log_sub.choices.get("info")
+    if info is not None:
+        info.add_argument(
+            "--truth",
+            default=None,
+            metavar="EMU.mcap",
+            help="the emulator's log of the same run: print the estimate's lag and RMS error",
+        )
+        info.set_defaults(func=cmd_info)
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from groundstation.figures.data import all_events, figure_panels, run_data
+    from groundstation.figures.plots import plot_panels
+    from groundstation.mcaplog.reader import read_messages
+
+    try:
+        paths = open_logs(args.logs)
+    except McapLogError as e:
+        print(f"groundstation: {e}", file=sys.stderr)
+        return 2
+    runs = [run_data(Path(src).stem, read_messages(p)) for src, p in zip(args.logs, paths,
+                                                                         strict=True)]  # fmt: skip
+    panels = figure_panels(args.kind, runs, args.vehicle or None)
+    title = args.title or f"{args.kind}: " + ", ".join(r.name for r in runs)
+    try:
+        out = plot_panels(panels, Path(args.out), title, all_events(runs) if args.events else [])
+    except ValueError as e:
+        print(f"groundstation: {e}", file=sys.stderr)
+        return 1
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from groundstation.replay.client import ReplayClient, Timeline
+
+    try:
+        paths = open_logs(args.logs)
+    except McapLogError as e:
+        print(f"groundstation: {e}", file=sys.stderr)
+        return 2
+    client = ReplayClient(Timeline.from_files(paths))
+    client.set_speed(args.speed)
+    if args.start:
+        client.seek(args.start)
+    from groundstation.tui.app import run_tui
+
+    run_tui(client, title="quadlink — replay " + ", ".join(Path(p).name for p in args.logs))
+    return 0
+
+
+def _cmd_log_info(args: argparse.Namespace) -> int:
+    from groundstation.mcaplog.reader import read_messages, summary
+    from groundstation.mcaplog.topics import EVENTS_TOPIC
+
+    path = Path(args.log)
+    if not path.is_file():
+        print(f"groundstation: no such log file: {path}", file=sys.stderr)
+        return 2
+    s = summary(path)
+    firsts = [c.first_ns for c in s.channels.values() if c.first_ns is not None]
+    lasts = [c.last_ns for c in s.channels.values() if c.last_ns is not None]
+    span = (max(lasts) - min(firsts)) / 1e9 if firsts else 0.0
+    vehicles = sorted({t.split("/")[1] for t in s.channels if t.count("/") >= 2} - {"runtime"})
+    print(f"file:      {path}")
+    print(f"complete:  {'yes' if s.complete else 'NO (' + (s.tail_error or 'no footer') + ')'}")
+    print(f"duration:  {span:.3f} s   messages: {s.message_count}")
+    print(f"vehicles:  {', '.join(vehicles) or '-'}")
+    print(f"{'topic':<26} {'schema':<26} {'count':>8} {'rate Hz':>8}")
+    for topic, c in sorted(s.channels.items()):
+        dur = ((c.last_ns or 0) - (c.first_ns or 0)) / 1e9
+        rate = (c.count - 1) / dur if dur > 0 and c.count > 1 else 0.0
+        print(f"{topic:<26} {c.schema_name:<26} {c.count:>8} {rate:>8.1f}")
+    if EVENTS_TOPIC in s.channels:
+        print("events:")
+        for m in read_messages(path, [EVENTS_TOPIC]):
+            print(f"  {m.log_time_ns / 1e9:10.3f} s  {m.data.get('message', '')}")
+    return 0

@@ -1,0 +1,7 @@
+"""groundstation.control.errors."""
+
+from __future__ import annotations
+
+
+class ControlError(ValueError):
+    """Root error of `groundstation.control` (bad parameters or non-finite inputs)."""

@@ -1,0 +1,7 @@
+"""groundstation.headless.errors."""
+
+from __future__ import annotations
+
+
+class ScriptError(ValueError):
+    """A script that does not parse; the message gives the line and what is expected."""

@@ -1,0 +1,271 @@
+"""The real-time shell around `StationCore`: clock, ports, motion capture, log file, UI pipe.
+
+Split by concept: this file is the loop (`Runtime`) and its options; the input and output
+between ticks (ports, motion capture, the UI pipe, the guard before a tick) is the mixin
+`runtime_io.RuntimeIO`; the process boundary (`RuntimeProcess`, the UI outbox, `RunSummary`)
+is `runtime_proc`, the thread's scheduling class and the late-tick trace are `runtime_loop`.
+All are importable from here.
+
+It decides nothing. One loop, in its own process (`RuntimeProcess`) so that drawing the UI
+never disturbs it:
+
+    wait (select on ports, motion capture, UI pipe) until the next tick is due
+      ├─ bytes from a port      → core.on_rx          (timestamped on arrival)
+      ├─ mocap datagrams        → core.on_mocap
+      └─ UI requests            → core.handle → urgent bytes (kill) written at once
+    tick: core.tick(t) → set point frames → ports; resend/expire commands; reopen lost ports
+    every 1/snapshot_hz: Snapshot → UI;  always: events and answers → UI, records → MCAP
+
+Timing: input is handled until a guard before a tick (`runtime_io.INPUT_GUARD_S`, or 1.5 ×
+the longest recent handling); then the loop only sleeps (and spins the last
+`runtime_io.SPIN_S`), and the tick takes what arrived meanwhile first, so handling input does
+not delay the tick; only a kill (`is_urgent`) is handled in the guard too, at once
+(`runtime_io` says how). The process runs in a session of its own (its own autogroup: the
+drawing UI does not share its CPU share).
+`LoopTrace` blames each late tick on a cause (`RunSummary.trace`). The log file's
+chunk flush (zstd, ~1 s of data) is triggered only right after a tick, never just before
+one, and the file itself is written by a background thread (`bgfile`), so a disk that stalls
+never stalls the loop. The pipe to the UI is written by a sender thread from a bounded
+outbox, so a UI that stops reading costs snapshots, never the loop's timing. Period error is
+|Δt_tick − 1/rate|; its statistics leave out the first `WARMUP_S` (first-use costs).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gc
+import os
+import resource
+import time
+import traceback
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import IO, Any, cast
+
+from groundstation.bus import EventRecord, Shutdown, Snapshot, UiRequest
+from groundstation.mcaplog.bgfile import BackgroundFile
+from groundstation.mcaplog.writer import LogWriter
+from groundstation.mocap.udp import UdpMocapSource, open_mocap
+from groundstation.runtime.core import StationCore
+from groundstation.runtime.io import RuntimeIO
+from groundstation.runtime.links import Link
+from groundstation.runtime.loop import LoopTrace, apply_scheduling
+from groundstation.runtime.process import Outbox, RunSummary
+from groundstation.runtime.settings import RuntimeSettings
+from groundstation.runtime.stats import PeriodStats
+from groundstation.runtime.vehicle import VehiclePort, ns
+from groundstation.scenarios.pair import PairConfig
+from groundstation.station.config import VehicleConfig
+
+SHUTDOWN_GRACE_S = 0.6  # after Shutdown, wait this long at most for disarm acks
+WARMUP_S = 1.0  # period statistics start after this long
+LATE_WARN_S = 0.005  # a period error above this (or a quarter period) is an event
+
+
+@dataclass(frozen=True)
+class RuntimeOptions:
+    """Everything a runtime process needs (picklable: it crosses to the child process)."""
+
+    vehicles: tuple[VehicleConfig, ...]
+    links: tuple[VehiclePort, ...]
+    mocap_url: str | None = None  # udp://HOST:PORT, or None for no motion capture
+    mocap_ids: tuple[tuple[int, str], ...] = ()  # MAVLink system id → vehicle; default 1, 2, …
+    settings: RuntimeSettings = field(default_factory=RuntimeSettings)
+    log_path: str | None = None  # default: logs/gs-YYYYmmdd-HHMMSS.mcap
+    duration_s: float | None = None  # stop by itself after this long (benchmarks)
+    pair: PairConfig | None = None  # the coupling pair (scenarios), if the vehicles carry one
+
+    def ids(self) -> dict[int, str]:
+        if self.mocap_ids:
+            return dict(self.mocap_ids)
+        return {i + 1: v.name for i, v in enumerate(self.vehicles)}
+
+    def resolved_log_path(self) -> Path:
+        if self.log_path is not None:
+            return Path(self.log_path)
+        return Path("logs") / time.strftime("gs-%Y%m%d-%H%M%S.mcap")
+
+
+class Runtime(RuntimeIO):
+    """The shell. `run()` returns when asked to stop (Shutdown, SIGTERM, pipe closed, duration)."""
+
+    def __init__(self, opts: RuntimeOptions, conn: Connection | None = None) -> None:
+        self.opts = opts
+        self.settings = opts.settings
+        self.conn = conn
+        self.core = StationCore(opts.vehicles, opts.links, opts.settings, opts.pair)
+        self.links = {
+            lk.name: Link(lk.url, opts.settings.baud, opts.settings.reconnect_s)
+            for lk in opts.links
+        }
+        self.mocap: UdpMocapSource | None = open_mocap(opts.mocap_url, opts.ids())
+        self.log_path = opts.resolved_log_path()
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        self._flush_clock = 0.0
+        self.writer = LogWriter(
+            self.log_path,
+            opener=lambda p: cast(IO[bytes], BackgroundFile(p)),  # disk stalls stay off the loop
+            clock=lambda: self._flush_clock,
+            metadata={
+                "source": "groundstation runtime",
+                "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                "rate_hz": str(opts.settings.rate_hz),
+                "links": ", ".join(f"{lk.name}={lk.url} ({lk.protocol})" for lk in opts.links),
+                "mocap": opts.mocap_url or "",
+            },
+        )
+        self.outbox = Outbox(conn)
+        self.period = PeriodStats(opts.settings.dt)
+        self._stop = False
+        self._stop_reason = ""
+        self._t0 = time.monotonic()
+        self._shutdown_t: float | None = None
+        self.scheduling = "normal"
+        self.trace = LoopTrace()
+        self._inbox: list[UiRequest] = []  # received from the UI, not yet handled
+
+    def now(self) -> float:
+        return time.monotonic() - self._t0
+
+    def stop(self, reason: str = "") -> None:
+        self._stop = True
+        self._stop_reason = reason
+
+    def _begin_shutdown(self, t: float) -> None:
+        if self._shutdown_t is None:
+            self._shutdown_t = t
+
+    def _publish(self) -> None:
+        events, results, records = self.core.drain()
+        for rec in records:
+            self.writer.write(rec.topic, ns(rec.t), rec.payload)
+        for ev in events:
+            self.outbox.put(ev)
+        for r in results:
+            self.outbox.put(r)
+
+    # ----------------------------------------------------------------- the loop
+    def run(self) -> RunSummary:
+        s = self.settings
+        dt = s.dt
+        self.scheduling = apply_scheduling(s.scheduling)  # this thread only; the outbox's stays
+        if os.getsid(0) == os.getpid():
+            self.scheduling += ", own session"
+        self._t0 = time.monotonic()
+        self.writer.clock_origin(self._t0)  # so that replay can merge the emulator's log
+        self._service_links(0.0)
+        self.core.event(0.0, "info", f"runtime: {s.rate_hz:g} Hz, scheduling {self.scheduling}")
+        self._publish()
+        gc.collect()
+        gc.freeze()  # long-lived setup objects out of the collector's way
+        self.trace.install_gc_hook()
+        k = 0
+        next_snapshot = 0.0
+        next_loop_rec = 1.0
+        next_late = 0.0
+        error: str | None = None
+        try:
+            while not self._stop:
+                due = self._t0 + k * dt
+                self._wait_until(due)
+                if self._stop:
+                    break
+                now = time.monotonic()
+                t = now - self._t0
+                if t >= WARMUP_S:  # first-use costs (imports, schemas, first frames) excluded
+                    self.trace.tick(due, now)
+                    err = self.period.tick(now)
+                    if err is not None and err > max(LATE_WARN_S, 0.25 * dt) and t >= next_late:
+                        next_late = t + 1.0  # at most one such warning a second
+                        msg = f"HL loop: a period off by {err * 1e3:.1f} ms"
+                        self.core.event(t, "warning", msg)
+                self._handle_input(0.0)  # what arrived during the guard, before the tick
+                self.core.tick(t)
+                self._write_links(t)
+                self.core.service(t)
+                self._service_links(t)
+                if t >= next_snapshot:
+                    next_snapshot = t + 1.0 / s.snapshot_hz
+                    self.outbox.put(self._snapshot(t))
+                if t >= next_loop_rec:
+                    next_loop_rec = t + 1.0
+                    self.core.loop_record(t, *self._pcts(), self._loop_extra())
+                self._publish()
+                self._flush_clock = t  # the log's chunk flush may happen now, after the tick
+                self.writer.maybe_flush()
+                self.trace.done(time.monotonic())
+                if self.opts.duration_s is not None and t >= self.opts.duration_s:
+                    self._begin_shutdown(t)
+                    self.core.handle(t, Shutdown())
+                if self._shutdown_t is not None and (
+                    not self.core.commands_pending() or t - self._shutdown_t > SHUTDOWN_GRACE_S
+                ):
+                    self.stop(self._stop_reason or "shutdown")
+                k += 1
+                behind = time.monotonic() - (self._t0 + k * dt)
+                if behind > dt:  # a stall: skip the missed ticks rather than burst
+                    k += int(behind / dt)
+        except Exception as e:  # report, then close everything properly
+            error = f"{type(e).__name__}: {e}"
+            self.core.event(self.now(), "error", f"runtime error: {error}")
+            self.outbox.put(EventRecord(self.now(), "error", traceback.format_exc(limit=8)))
+        return self._finish(error)
+
+    def _pcts(self) -> tuple[float | None, float | None]:
+        return self.period.percentile(50), self.period.percentile(99)
+
+    def _loop_extra(self) -> dict[str, Any]:
+        ru = resource.getrusage(resource.RUSAGE_SELF)
+        return {
+            "period_error_max_s": self.period.max_s,
+            "period_error_max_at_s": (
+                None if self.period.max_t is None else self.period.max_t - self._t0
+            ),
+            "overruns": self.period.overruns,
+            "cpu_s": ru.ru_utime + ru.ru_stime,
+            "outbox_dropped": self.outbox.dropped,
+            "scheduling": self.scheduling,
+        }
+
+    def _snapshot(self, t: float) -> Snapshot:
+        p50, p99 = self._pcts()
+        return self.core.snapshot(
+            t, p50, p99, hl_overruns=self.period.overruns, log_path=str(self.log_path)
+        )
+
+    def _finish(self, error: str | None) -> RunSummary:
+        t = self.now()
+        self.trace.remove_gc_hook()
+        with contextlib.suppress(Exception):
+            self.core.loop_record(t, *self._pcts(), self._loop_extra())
+            self.core.event(t, "info", f"runtime stopped ({self._stop_reason or 'error'})")
+            self._publish()
+            self.outbox.put(self._snapshot(t))
+        for link in self.links.values():
+            link.close()
+        if self.mocap is not None:
+            self.mocap.close()
+        self.writer.close()
+        ru = resource.getrusage(resource.RUSAGE_SELF)
+        p50, p99 = self._pcts()
+        summary = RunSummary(
+            duration_s=t,
+            ticks=self.core.ticks,
+            rate_hz=self.settings.rate_hz,
+            period_error_p50_s=p50,
+            period_error_p99_s=p99,
+            period_error_max_s=self.period.max_s,
+            overruns=self.period.overruns,
+            cpu_user_s=ru.ru_utime,
+            cpu_system_s=ru.ru_stime,
+            log_path=str(self.log_path),
+            latency={n: v.latency.percentiles() for n, v in self.core.v.items()},
+            reconnects={n: lk.reconnects for n, lk in self.links.items()},
+            error=error,
+            scheduling=self.scheduling,
+            trace=self.trace.summary(),
+        )
+        self.outbox.put(summary)
+        self.outbox.close()
+        return summary
