@@ -1,4 +1,4 @@
-"""firmware_emu.autopilot.errors."""
+"""Errors of `firmware_emu.autopilot`: one root, `AutopilotError`."""
 
 from __future__ import annotations
 

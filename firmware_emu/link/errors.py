@@ -1,4 +1,4 @@
-"""firmware_emu.link.errors."""
+"""Errors of `firmware_emu.link`: one root, `LinkError`."""
 
 from __future__ import annotations
 

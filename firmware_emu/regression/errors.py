@@ -1,4 +1,4 @@
-"""firmware_emu.regression.errors."""
+"""Errors of `firmware_emu.regression`: one root, `ReplayError`."""
 
 from __future__ import annotations
 

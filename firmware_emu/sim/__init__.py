@@ -1,6 +1,8 @@
 """The lockstep runner: the world (plant, IMU, autopilot twin per vehicle), the ground station's
 ticks and each vehicle's wire and radio in one process, deterministic and seeded; its log, its
-CSV and PNG outputs and the comparison of runs. Errors: `SimSetupError`, `CompareError`.
+CSV and PNG outputs and the comparison of runs.
+
+Errors: `SimError` (root), `SimSetupError`, `CompareError`.
 """
 
 from firmware_emu.sim.compare import (
@@ -12,7 +14,7 @@ from firmware_emu.sim.compare import (
     versus,
 )
 from firmware_emu.sim.coupling import downwash_map, joint_params, pair_data, world_coupling
-from firmware_emu.sim.errors import CompareError, SimSetupError
+from firmware_emu.sim.errors import CompareError, SimError, SimSetupError
 from firmware_emu.sim.link import LockstepLink
 from firmware_emu.sim.log import SimLog, ns
 from firmware_emu.sim.outputs import plot_recording, recording_series, write_states_csv
@@ -27,6 +29,7 @@ __all__ = [
     "LockstepLink",
     "RunRecord",
     "SimConfig",
+    "SimError",
     "SimLog",
     "SimSetupError",
     "World",

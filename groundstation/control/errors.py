@@ -1,4 +1,4 @@
-"""groundstation.control.errors."""
+"""Errors of `groundstation.control`: one root, `ControlError`."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""groundstation.headless.errors."""
+"""Errors of `groundstation.headless`: one root, `ScriptError`."""
 
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ fits (foxglove.PoseInFrame, foxglove.Log), `quadlink.<Name>` otherwise. Topics a
 in `topics.py`.
 """
 
-from groundstation.mcaplog.errors import McapLogError
+from groundstation.mcaplog.errors import McapLogError, UnknownTopicError
 from groundstation.mcaplog.payloads import (
     hl_command,
     hl_command_from_output,
@@ -31,7 +31,6 @@ from groundstation.mcaplog.topics import (
     OPERATOR_TOPIC,
     SCENARIO_RESULT_TOPIC,
     VEHICLE_STREAMS,
-    UnknownTopicError,
     VehicleTopics,
     schema_for_topic,
     vehicle_topic,

@@ -10,15 +10,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from groundstation.mcaplog.errors import McapLogError
-
-
-class UnknownTopicError(McapLogError, KeyError):
-    """The topic is not defined in groundstation/mcaplog/topics.py."""
-
-    def __str__(self) -> str:  # KeyError would repr() the message
-        return str(self.args[0])
-
+from groundstation.mcaplog.errors import McapLogError, UnknownTopicError
 
 # Per-vehicle stream → schema name.
 VEHICLE_STREAMS: dict[str, str] = {

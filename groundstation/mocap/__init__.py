@@ -4,6 +4,7 @@
 """
 
 from groundstation.mocap.clock import ClockMapper
+from groundstation.mocap.errors import MocapError
 from groundstation.mocap.frame import MocapFrame
 from groundstation.mocap.mavlink import MocapDecoder, MocapEncoder
 from groundstation.mocap.udp import UdpMocapSource, open_mocap
@@ -12,6 +13,7 @@ __all__ = [
     "ClockMapper",
     "MocapDecoder",
     "MocapEncoder",
+    "MocapError",
     "MocapFrame",
     "UdpMocapSource",
     "open_mocap",

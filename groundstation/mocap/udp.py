@@ -17,12 +17,9 @@ from typing import Protocol
 from urllib.parse import urlparse
 
 from groundstation.mocap.clock import ClockMapper
+from groundstation.mocap.errors import MocapError
 from groundstation.mocap.frame import MocapFrame
 from groundstation.mocap.mavlink import MocapDecoder
-
-
-class MocapError(ValueError):
-    """A bad motion-capture URL or configuration; the message says what is expected."""
 
 
 class MocapSource(Protocol):

@@ -1,4 +1,4 @@
-"""groundstation.runtime.errors."""
+"""Errors of `groundstation.runtime`: one root, `EmulatorError` (the only one the shell raises)."""
 
 from __future__ import annotations
 

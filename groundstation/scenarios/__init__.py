@@ -1,6 +1,7 @@
 """Coupling scenarios the ground station runs live: pair data, the catalogue, the runner.
 
-Errors: `PairError` (a pair file or option that cannot be used), `ScenarioError` (cannot start).
+Errors: `ScenarioError` (root: cannot start) and its `PairError` (a pair file or option that
+cannot be used).
 """
 
 from groundstation.scenarios.catalogue import (

@@ -1,4 +1,4 @@
-"""groundstation.station.errors."""
+"""Errors of `groundstation.station`: one root, `StationError`."""
 
 from __future__ import annotations
 
@@ -7,5 +7,5 @@ class StationError(ValueError):
     """A refused operator request; the message says what to change."""
 
 
-class ValidationError(ValueError):
+class ValidationError(StationError):
     """A refused set point; the message says what to change."""

@@ -82,6 +82,7 @@ MOVES: dict[str, str] = {
     f"{FE}.wake": f"{FE}.coupling.wake",
     f"{FE}.world": f"{FE}.sim.world",
     f"{FE}.world_coupling": f"{FE}.coupling.mechanics",
+    f"{FE}.scenarios.coupling_metrics": f"{FE}.scenarios.coupling",  # with the scenarios it judges
     # firmware/host (top-level modules there: the tests put firmware/host on sys.path)
     "qlcore": "qlcore",
     "qlcore_control": "qlcore.control",
