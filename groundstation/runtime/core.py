@@ -2,14 +2,19 @@
 send, events, answers, log records and UI snapshots out. Time is an argument everywhere.
 
     handle(t, request) ─► validation, mode changes, commands (acknowledged, retried)
-    on_rx(t, vehicle, bytes) ─► telemetry, acks, heartbeats; latency (runtime_downlink.py)
+    on_rx(t, vehicle, bytes) ─► telemetry, acks, heartbeats; latency (`runtime.downlink`)
     on_mocap(t, vehicle, frame), on_link(t, vehicle, state, detail)
     tick(t) ─► Fleet.tick (every vehicle's high-level step) ─► set point frames
     take_output(t, vehicle) → bytes for the port;  drain() → events, results, log records
 
+`StationCore` owns the vehicles' state (`VehicleState` by name), the fleet (every vehicle's
+`VehicleStation`), the journal (events, answers, log records until drained) and the tick's
+schedule (heartbeats, link statistics); it is built from two pieces it owns and hands those
+shared parts to: `requests` (`OperatorRequests`: validation, commands, acknowledged requests,
+the live scenario) and `downlink` (`Downlink`: what the vehicles send).
+
 The shell (`groundstation.runtime.shell`) owns the clock, the ports, the UDP socket, the log file
-and
-the pipe to the UI; it calls these methods and moves bytes. Safety policy lives here:
+and the pipe to the UI; it calls these methods and moves bytes. Safety policy lives here:
 
 - a set point is refused (nothing sent) if it is not finite, outside the geofence or below
   the ground, if the vehicle is not armed (v2), or without motion capture of it;
@@ -24,24 +29,19 @@ from __future__ import annotations
 
 from typing import Any
 
-from groundstation.bus import EventRecord, RequestResult, Snapshot
-from groundstation.mcaplog.payloads import (
-    hl_command_from_output,
-    log_message,
-    pose_in_frame,
-    setpoint,
-)
-from groundstation.mcaplog.schemas.registry import LogLevel
-from groundstation.mcaplog.topics import EVENTS_TOPIC, LOOP_TOPIC
+from groundstation.bus import EventRecord, RequestResult, Snapshot, UiRequest
+from groundstation.mcaplog.payloads import hl_command_from_output, pose_in_frame, setpoint
+from groundstation.mcaplog.topics import LOOP_TOPIC
 from groundstation.mocap.frame import MocapFrame
 from groundstation.protocol import v2
 from groundstation.protocol.messages import CommandKind, Heartbeat
 from groundstation.runtime.downlink import Downlink
+from groundstation.runtime.journal import Journal
 from groundstation.runtime.links import CONNECTED, LOST
+from groundstation.runtime.requests import OperatorRequests
 from groundstation.runtime.settings import RuntimeSettings
 from groundstation.runtime.vehicle import (
     LogRecord,
-    PendingRequest,
     VehiclePort,
     VehicleState,
     link_stats,
@@ -59,11 +59,14 @@ from groundstation.station.fleet import Fleet
 from groundstation.station.types import StationMode
 from groundstation.station.vehicle import VehicleStation
 
-_LEVELS = {"info": LogLevel.INFO, "warning": LogLevel.WARNING, "error": LogLevel.ERROR}
 
+class StationCore:
+    """The ground station's runtime logic for a set of vehicles (see the module docstring).
 
-class StationCore(Downlink):
-    """The ground station's runtime logic for a set of vehicles (see the module docstring)."""
+    Owns `v` (the vehicles' state by name), `fleet`, `journal`, `requests` and `downlink`, the
+    tick count and the heartbeat and link-statistics schedule; `settings` and `pair` are the
+    configuration it was given.
+    """
 
     def __init__(
         self,
@@ -74,7 +77,6 @@ class StationCore(Downlink):
     ) -> None:
         self.settings = settings or RuntimeSettings()
         self.pair = pair
-        self.scenario: ScenarioRun | None = None
         if pair is not None:
             names = {v.name for v in vehicles}
             if not {pair.upper, pair.lower} <= names:
@@ -101,29 +103,56 @@ class StationCore(Downlink):
             },
             fence=self.settings.geofence,
         )
-        self.events: list[EventRecord] = []
-        self.results: list[RequestResult] = []
-        self.log: list[LogRecord] = []
-        self._requests: dict[int, PendingRequest] = {}
-        self._next_request = 1
+        self.journal = Journal()
+        self.requests = OperatorRequests(self.v, self.fleet, self.settings, self.journal, pair)
+        self.downlink = Downlink(self.v, self.fleet, self.journal, self.requests.resolve)
         self._next_heartbeat = 0.0
         self._next_stats = 0.0
         self.ticks = 0
-        self.shutting_down = False
 
     # ----------------------------------------------------------------- helpers
     def event(self, t: float, level: str, message: str, name: str = "station") -> None:
-        self.events.append(EventRecord(t, level, message))
-        payload = log_message(ns(t), message, _LEVELS.get(level, LogLevel.INFO), name)
-        self.log.append(LogRecord(EVENTS_TOPIC, t, payload))
+        """An event for the operator (and the log) at `t`."""
+        self.journal.event(t, level, message, name)
 
     def drain(self) -> tuple[list[EventRecord], list[RequestResult], list[LogRecord]]:
-        out = (self.events, self.results, self.log)
-        self.events, self.results, self.log = [], [], []
-        return out
+        """Events, answers and log records since the last drain."""
+        return self.journal.drain()
+
+    def station(self, name: str) -> VehicleStation:
+        """`name`'s high-level station (mode, set point, controller)."""
+        return self.fleet.stations[name]
+
+    @property
+    def scenario(self) -> ScenarioRun | None:
+        """The live scenario run the operator started, if any (owned by `requests`)."""
+        return self.requests.scenario
+
+    @property
+    def shutting_down(self) -> bool:
+        """Whether a shutdown was asked for (owned by `requests`)."""
+        return self.requests.shutting_down
+
+    # ----------------------------------------------------------------- requests
+    def handle(self, t: float, req: UiRequest) -> None:
+        """Act on an operator request; its `RequestResult` is queued now or when acked."""
+        self.requests.handle(t, req)
+
+    def shutdown(self, t: float) -> None:
+        """Quitting: every station idle, every armed vehicle disarmed (v2)."""
+        self.requests.shutdown(t)
+
+    def commands_pending(self) -> bool:
+        """Whether any vehicle has a command not yet acknowledged or given up."""
+        return self.requests.commands_pending()
 
     # ----------------------------------------------------------------- inputs
+    def on_rx(self, t: float, name: str, data: bytes) -> None:
+        """Bytes from `name`'s port at `t` (see `Downlink.on_rx`)."""
+        self.downlink.on_rx(t, name, data)
+
     def on_link(self, t: float, name: str, state: str, detail: str, reconnects: int = 0) -> None:
+        """`name`'s port changed state at `t` (`Link`'s connected/lost, with why)."""
         v = self.v[name]
         prev, v.link_state = v.link_state, state
         v.reconnects = reconnects
@@ -132,22 +161,26 @@ class StationCore(Downlink):
             v.out.clear()
             if v.decoder is not None and hasattr(v.decoder, "reset"):
                 v.decoder.reset()
-            self.event(t, "error", f"{name}: link lost ({detail})", name)
+            self.journal.event(t, "error", f"{name}: link lost ({detail})", name)
             for p in list(v.pending.values()):
-                self._resolve(t, v, p, False, f"{name}: link lost before {p.command.kind.name} ack")
+                self.requests.resolve(
+                    t, v, p, False, f"{name}: link lost before {p.command.kind.name} ack"
+                )
             v.pending.clear()
         elif state == CONNECTED:
             v.last_error = ""
             again = " again" if prev == LOST else ""
-            self.event(t, "info", f"{name}: link up{again} ({detail})", name)
+            self.journal.event(t, "info", f"{name}: link up{again} ({detail})", name)
             v.telemetry = None  # the vehicle's state is unknown until it reports
             v.armed = False
             v.latency.reset()
 
     def on_dropped(self, name: str, dropped: int) -> None:
+        """The count of bytes `name`'s port has dropped so far (shown and logged)."""
         self.v[name].dropped = dropped
 
     def on_mocap(self, t: float, name: str, frame: MocapFrame) -> None:
+        """A motion capture frame of `name` that arrived at `t` (unknown names are ignored)."""
         v = self.v.get(name)
         if v is None:
             return
@@ -155,8 +188,8 @@ class StationCore(Downlink):
         v.last_frame = frame
         v.last_frame_rx = t
         p = frame.position
-        self.log.append(
-            LogRecord(v.topics.mocap_pose, t, pose_in_frame(ns(frame.t), p, 0.0, 0.0, frame.yaw))
+        self.journal.record(
+            v.topics.mocap_pose, t, pose_in_frame(ns(frame.t), p, 0.0, 0.0, frame.yaw)
         )
 
     # ----------------------------------------------------------------- the tick
@@ -169,7 +202,7 @@ class StationCore(Downlink):
                     continue
                 if p.tries >= s.command_tries or not v.connected() or v.encoder is None:
                     del v.pending[seq]
-                    self._resolve(
+                    self.requests.resolve(
                         t,
                         v,
                         p,
@@ -191,34 +224,35 @@ class StationCore(Downlink):
         for n, v in self.v.items():
             frames[n] = v.frame
             v.frame = None
-        if self.scenario is not None:
-            for m in self.scenario.step(t):
-                self.event(t, "warning" if "aborted" in m else "info", m)
+        run = self.requests.scenario
+        if run is not None:
+            for m in run.step(t):
+                self.journal.event(t, "warning" if "aborted" in m else "info", m)
         ticks = self.fleet.tick(t, frames)
         for n, tk in ticks.items():
             v = self.v[n]
             for e in tk.events:
-                self.event(t, "info", e, n)
+                self.journal.event(t, "info", e, n)
             for c in tk.commands:
                 try:
-                    self._command(t, v, c.kind, None, c.kind.name.lower())
+                    self.requests.command(t, v, c.kind, None, c.kind.name.lower())
                 except ValidationError as e:
-                    self.event(t, "warning", str(e), n)
+                    self.journal.event(t, "warning", str(e), n)
             # a landing ended: a vehicle's own, or the coupled stack's (both go idle)
             landed = (
                 v.prev_mode in (StationMode.LAND, StationMode.COUPLED)
                 and tk.mode is StationMode.IDLE
             )
             if landed and s.disarm_on_landed and v.protocol == "v2" and v.connected() and v.armed:
-                self._command(t, v, CommandKind.DISARM, None, "disarm")
-                self.event(t, "info", f"{n}: landed, disarming", n)
+                self.requests.command(t, v, CommandKind.DISARM, None, "disarm")
+                self.journal.event(t, "info", f"{n}: landed, disarming", n)
             v.prev_mode = tk.mode
             age = v.mocap_age(t)
             stale = tk.mode is not StationMode.IDLE and (age is None or age > s.mocap_timeout_s)
             if stale != v.stale:
                 v.stale = stale
                 if stale:
-                    self.event(
+                    self.journal.event(
                         t,
                         "error",
                         f"{n}: motion capture lost in {tk.mode.value}: set points stopped, "
@@ -226,7 +260,9 @@ class StationCore(Downlink):
                         n,
                     )
                 else:
-                    self.event(t, "info", f"{n}: motion capture back, set points resumed", n)
+                    self.journal.event(
+                        t, "info", f"{n}: motion capture back, set points resumed", n
+                    )
             sent = False
             if v.connected() and not stale and v.encoder is not None:
                 v.out += v.encoder.encode(tk.setpoint)
@@ -234,18 +270,12 @@ class StationCore(Downlink):
                 v.tx_frames.add(t)
                 v.last_sent_tick = tk
                 sent = True
-                self.log.append(LogRecord(v.topics.setpoint, t, setpoint(tk.setpoint)))
+                self.journal.record(v.topics.setpoint, t, setpoint(tk.setpoint))
             v.last_tick = tk
             st = self.station(n)
-            self.log.append(
-                LogRecord(
-                    v.topics.station,
-                    t,
-                    station_payload(t, tk, st, sent, age),
-                )
-            )
+            self.journal.record(v.topics.station, t, station_payload(t, tk, st, sent, age))
             if tk.hl is not None:
-                self.log.append(LogRecord(v.topics.hl_command, t, hl_command_from_output(tk.hl)))
+                self.journal.record(v.topics.hl_command, t, hl_command_from_output(tk.hl))
         if t >= self._next_heartbeat:
             self._next_heartbeat = t + 1.0 / s.heartbeat_hz
             for v in self.v.values():
@@ -256,7 +286,7 @@ class StationCore(Downlink):
         if t >= self._next_stats:
             self._next_stats = t + 1.0 / s.link_stats_hz
             for v in self.v.values():
-                self.log.append(LogRecord(v.topics.link, t, link_stats(t, v)))
+                self.journal.record(v.topics.link, t, link_stats(t, v))
 
     def take_output(self, t: float, name: str) -> bytes:
         """Bytes queued for `name`'s port (cleared); logged as sent."""
@@ -266,29 +296,29 @@ class StationCore(Downlink):
         data = bytes(v.out)
         v.out.clear()
         v.tx_bytes.add(t, len(data))
-        self.log.append(LogRecord(v.topics.serial_tx, t, raw_payload(t, data)))
+        self.journal.record(v.topics.serial_tx, t, raw_payload(t, data))
         return data
 
     # ----------------------------------------------------------------- views
     def loop_record(
         self, t: float, p50: float | None, p99: float | None, extra: dict[str, Any]
     ) -> None:
-        self.log.append(
-            LogRecord(
-                LOOP_TOPIC,
-                t,
-                {
-                    "t": t,
-                    "rate_hz": self.settings.rate_hz,
-                    "ticks": self.ticks,
-                    "period_error_p50_s": p50,
-                    "period_error_p99_s": p99,
-                    **extra,
-                },
-            )
+        """The loop's own record (/loop): rate, ticks, period error percentiles and `extra`."""
+        self.journal.record(
+            LOOP_TOPIC,
+            t,
+            {
+                "t": t,
+                "rate_hz": self.settings.rate_hz,
+                "ticks": self.ticks,
+                "period_error_p50_s": p50,
+                "period_error_p99_s": p99,
+                **extra,
+            },
         )
 
     def gains(self) -> dict[str, dict[str, tuple[float, float, float]]]:
+        """The PD gains in force per vehicle."""
         out = {}
         for n, st in self.fleet.stations.items():
             g = st.gains_in_force
@@ -298,6 +328,9 @@ class StationCore(Downlink):
     def snapshot(
         self, t: float, p50: float | None = None, p99: float | None = None, **extra: Any
     ) -> Snapshot:
+        """What the UI shows at `t`: every vehicle, the loop's rate and period error, gains, the
+        live scenario; `extra` fields as given."""
+        run = self.requests.scenario
         return Snapshot(
             t=t,
             vehicles=tuple(
@@ -308,8 +341,8 @@ class StationCore(Downlink):
             hl_period_error_p50_s=p50,
             hl_period_error_p99_s=p99,
             gains=self.gains(),
-            scenario=None if self.scenario is None else self.scenario.scenario.name,
-            scenario_status="" if self.scenario is None else self.scenario.status(t),
+            scenario=None if run is None else run.scenario.name,
+            scenario_status="" if run is None else run.status(t),
             scenarios=() if self.pair is None else tuple(LIVE_SCENARIOS),
             pair=None if self.pair is None else (self.pair.upper, self.pair.lower),
             **extra,

@@ -1,13 +1,16 @@
 """What comes down the link, pure: bytes → frames → telemetry, acknowledgements, heartbeats.
 
-The downlink half of `StationCore` (runtime_core.py), split out by concept like the requests
-(`runtime_requests.py`): `on_rx(t, vehicle, bytes)` decodes, logs and acts. Telemetry keeps the
-vehicle's state (armed, failsafe, calibration) and the set point → actuation latency from the
-sequence numbers it echoes; a vehicle that reports itself disarmed idles its station; an
-acknowledgement resolves the operator request that caused the command.
+`Downlink` is one of the pieces `StationCore` (`groundstation.runtime.core`) is built from,
+beside its operator requests (`groundstation.runtime.requests`): `on_rx(t, vehicle, bytes)`
+decodes, logs and acts. Telemetry keeps the vehicle's state (armed, failsafe, calibration) and
+the set point → actuation latency from the sequence numbers it echoes; a vehicle that reports
+itself disarmed idles its station; an acknowledgement resolves the operator request that caused
+the command. Time is an argument; nothing here does I/O.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 from groundstation.protocol.messages import (
     ACK_REASON_TEXT,
@@ -19,9 +22,14 @@ from groundstation.protocol.messages import (
     Telemetry,
     VehicleMode,
 )
-from groundstation.runtime.requests import OperatorRequests
-from groundstation.runtime.vehicle import LogRecord, VehicleState, autopilot_payload, raw_payload
+from groundstation.runtime.journal import Journal
+from groundstation.runtime.vehicle import Pending, VehicleState, autopilot_payload, raw_payload
+from groundstation.station.fleet import Fleet
 from groundstation.station.types import StationMode
+from groundstation.station.vehicle import VehicleStation
+
+# a pending command is done: (t, vehicle, command, ok, message); `OperatorRequests.resolve`
+Resolve = Callable[[float, VehicleState, Pending, bool, str], None]
 
 # what the operator is told when a vehicle's telemetry reports a reset that was not a power-up
 RESET_CAUSE_EVENT: dict[ResetCause, tuple[str, str]] = {
@@ -31,16 +39,39 @@ RESET_CAUSE_EVENT: dict[ResetCause, tuple[str, str]] = {
 }
 
 
-class Downlink(OperatorRequests):
-    """Decoding and acting on what the vehicles send; `StationCore` provides the state."""
+class Downlink:
+    """Decoding and acting on what the vehicles send.
+
+    Owns no state of its own: what it learns goes into the vehicles' state it is handed
+    (`vehicles`, by name: decoder, telemetry, armed, latency, counters), shared with the rest
+    of `StationCore`, as do the fleet (a vehicle that reports itself disarmed idles its
+    station) and the journal (events, log records). An acknowledgement ends a pending command
+    through `resolve` (the operator requests' `resolve`, which answers the request).
+    """
+
+    def __init__(
+        self,
+        vehicles: dict[str, VehicleState],
+        fleet: Fleet,
+        journal: Journal,
+        resolve: Resolve,
+    ) -> None:
+        self.v = vehicles
+        self.fleet = fleet
+        self.journal = journal
+        self.resolve = resolve
+
+    def station(self, name: str) -> VehicleStation:
+        return self.fleet.stations[name]
 
     def on_rx(self, t: float, name: str, data: bytes) -> None:
+        """Bytes that arrived from `name`'s port at `t`: logged, decoded and acted on."""
         v = self.v[name]
         if not data:
             return
         v.rx_bytes.add(t, len(data))
         v.rx_last_t = t
-        self.log.append(LogRecord(v.topics.serial_rx, t, raw_payload(t, data)))
+        self.journal.record(v.topics.serial_rx, t, raw_payload(t, data))
         if v.decoder is None:
             return
         for msg in v.decoder.feed(data):
@@ -55,7 +86,7 @@ class Downlink(OperatorRequests):
     def _telemetry(self, t: float, v: VehicleState, m: Telemetry) -> None:
         prev = v.telemetry
         if prev is not None and m.t < prev.t - 0.5:
-            self.event(
+            self.journal.event(
                 t,
                 "warning",
                 f"{v.name}: vehicle restarted (its clock went from {prev.t:.1f} s to {m.t:.1f} s)",
@@ -66,21 +97,15 @@ class Downlink(OperatorRequests):
         v.telemetry, v.telemetry_t = m, t
         v.armed = m.armed  # the downlink is in order: this frame left after any earlier ack
         v.latency.telemetry(t, m.t, m.last_seq, m.last_seq_t)
-        self.log.append(
-            LogRecord(
-                v.topics.autopilot,
-                t,
-                autopilot_payload(t, m),
-            )
-        )
+        self.journal.record(v.topics.autopilot, t, autopilot_payload(t, m))
         st = self.station(v.name)
         if m.reset_cause is not ResetCause.POWER_ON and (
             prev is None or prev.reset_cause is not m.reset_cause
         ):  # once per (re)connection or vehicle restart: the cause is fixed for a boot
             lvl, text = RESET_CAUSE_EVENT[m.reset_cause]
-            self.event(t, lvl, f"{v.name}: {text}", v.name)
+            self.journal.event(t, lvl, f"{v.name}: {text}", v.name)
         if prev is None:
-            self.event(
+            self.journal.event(
                 t,
                 "warning" if m.failsafe.value else "info",
                 f"{v.name}: telemetry: {m.mode.name.lower()}, armed {m.armed}, "
@@ -91,14 +116,16 @@ class Downlink(OperatorRequests):
         else:
             if prev.failsafe is not m.failsafe:
                 lvl = "info" if m.failsafe.value == 0 else "error"
-                self.event(t, lvl, f"{v.name}: failsafe {m.failsafe.name}", v.name)
+                self.journal.event(t, lvl, f"{v.name}: failsafe {m.failsafe.name}", v.name)
             if prev.mode is VehicleMode.CALIBRATING and m.mode is not VehicleMode.CALIBRATING:
-                self.event(t, "info", f"{v.name}: calibrated, ready to arm", v.name)
+                self.journal.event(t, "info", f"{v.name}: calibrated, ready to arm", v.name)
             if prev.armed != m.armed:
-                self.event(t, "info", f"{v.name}: {'armed' if m.armed else 'disarmed'}", v.name)
+                self.journal.event(
+                    t, "info", f"{v.name}: {'armed' if m.armed else 'disarmed'}", v.name
+                )
         if not m.armed and st.mode is not StationMode.IDLE and not self._arm_pending(v):
             st.idle()
-            self.event(
+            self.journal.event(
                 t,
                 "warning",
                 f"{v.name}: vehicle not armed (failsafe {m.failsafe.name}): station idle; "
@@ -121,10 +148,10 @@ class Downlink(OperatorRequests):
             elif ack.kind in (CommandKind.DISARM, CommandKind.KILL):
                 v.armed = False
             extra = f" ({ack.reason})" if ack.reason else ""
-            self._resolve(t, v, p, True, f"{v.name}: {kind} accepted{extra}")
+            self.resolve(t, v, p, True, f"{v.name}: {kind} accepted{extra}")
             return
         reason = ack.reason or ACK_REASON_TEXT.get(ack.reason_code or AckReason.OTHER, "")
         tl = v.telemetry
         if ack.reason_code is AckReason.CALIBRATING and tl is not None and tl.led_on:
             reason += f" ({tl.calibration_remaining_s:.1f} s left)"
-        self._resolve(t, v, p, False, f"{v.name}: {kind} refused by the vehicle: {reason}")
+        self.resolve(t, v, p, False, f"{v.name}: {kind} refused by the vehicle: {reason}")

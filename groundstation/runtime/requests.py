@@ -1,8 +1,10 @@
 """Operator requests, pure: validation, mode changes and acknowledged commands.
 
-The request half of `StationCore` (runtime_core.py), split out by concept: `handle(t, req)`
-answers every `UiRequest` with one `RequestResult`, now or when the vehicle acknowledges the
-command it caused. Safety policy is in runtime_core's module docstring.
+`OperatorRequests` is one of the pieces `StationCore` (`groundstation.runtime.core`) is built
+from: `handle(t, req)` answers every `UiRequest` with one `RequestResult`, now or when the
+vehicle acknowledges the command it caused (`resolve`, which the downlink calls on an
+acknowledgement and the core when a command is lost). Time is an argument; nothing here does
+I/O. Safety policy is in `groundstation.runtime.core`'s module docstring.
 """
 
 from __future__ import annotations
@@ -10,7 +12,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 from groundstation.bus import (
-    EventRecord,
     RequestResult,
     SetGains,
     SetTarget,
@@ -23,9 +24,9 @@ from groundstation.control.errors import ControlError
 from groundstation.control.pd import PDGains
 from groundstation.mcaplog.topics import OPERATOR_TOPIC
 from groundstation.protocol.messages import Command, CommandKind
+from groundstation.runtime.journal import Journal
 from groundstation.runtime.settings import RuntimeSettings
 from groundstation.runtime.vehicle import (
-    LogRecord,
     Pending,
     PendingRequest,
     VehicleState,
@@ -51,44 +52,52 @@ def is_urgent(req: UiRequest) -> bool:
 
 
 class OperatorRequests:
-    """Request handling; `StationCore` provides the state declared here and `event`."""
+    """The operator's requests and the commands they cause.
 
-    settings: RuntimeSettings
-    v: dict[str, VehicleState]
-    fleet: Fleet
-    results: list[RequestResult]
-    log: list[LogRecord]
-    events: list[EventRecord]
-    _requests: dict[int, PendingRequest]
-    _next_request: int
-    shutting_down: bool
-    pair: PairConfig | None
-    scenario: ScenarioRun | None
+    Owns the requests waiting for acknowledgements (`PendingRequest` by id), the live scenario
+    run the operator started (`scenario`) and whether the station is shutting down. Is handed,
+    and shares with the rest of `StationCore`: the vehicles' state (`vehicles`, by name; each
+    `VehicleState` keeps its own queued bytes and pending commands), the fleet, the settings,
+    the coupling pair (if any) and the journal that events, answers and log records go to.
+    """
 
-    def event(self, t: float, level: str, message: str, name: str = "station") -> None:
-        raise NotImplementedError
+    def __init__(
+        self,
+        vehicles: dict[str, VehicleState],
+        fleet: Fleet,
+        settings: RuntimeSettings,
+        journal: Journal,
+        pair: PairConfig | None = None,
+    ) -> None:
+        self.v = vehicles
+        self.fleet = fleet
+        self.settings = settings
+        self.journal = journal
+        self.pair = pair
+        self.scenario: ScenarioRun | None = None
+        self.shutting_down = False
+        self._requests: dict[int, PendingRequest] = {}
+        self._next_request = 1
 
     def station(self, name: str) -> VehicleStation:
         return self.fleet.stations[name]
 
     def _answer(self, t: float, req: UiRequest, ok: bool, message: str) -> None:
-        self.results.append(RequestResult(req, ok, message))
-        self.log.append(
-            LogRecord(
-                OPERATOR_TOPIC,
-                t,
-                {
-                    "t": t,
-                    "kind": type(req).__name__,
-                    "request": request_payload(req),
-                    "phase": "result",
-                    "ok": ok,
-                    "message": message,
-                },
-            )
+        self.journal.result(RequestResult(req, ok, message))
+        self.journal.record(
+            OPERATOR_TOPIC,
+            t,
+            {
+                "t": t,
+                "kind": type(req).__name__,
+                "request": request_payload(req),
+                "phase": "result",
+                "ok": ok,
+                "message": message,
+            },
         )
         if not ok:
-            self.event(t, "warning", f"refused: {message}")
+            self.journal.event(t, "warning", f"refused: {message}")
 
     def _targets(self, vehicle: str) -> list[str]:
         if vehicle == "*":
@@ -100,17 +109,15 @@ class OperatorRequests:
     # ----------------------------------------------------------------- requests
     def handle(self, t: float, req: UiRequest) -> None:
         """Act on an operator request; its `RequestResult` is queued now or when acked."""
-        self.log.append(
-            LogRecord(
-                OPERATOR_TOPIC,
-                t,
-                {
-                    "t": t,
-                    "kind": type(req).__name__,
-                    "request": request_payload(req),
-                    "phase": "request",
-                },
-            )
+        self.journal.record(
+            OPERATOR_TOPIC,
+            t,
+            {
+                "t": t,
+                "kind": type(req).__name__,
+                "request": request_payload(req),
+                "phase": "request",
+            },
         )
         try:
             if isinstance(req, SetTarget):
@@ -157,7 +164,7 @@ class OperatorRequests:
         self.fleet.coupled_at.pop(p.upper, None)
         self.scenario = run
         for m in run.begin():
-            self.event(t, "info", m)
+            self.journal.event(t, "info", m)
         self._answer(t, req, True, f"{sc.name} started: {p.upper} above {p.lower}")
 
     def _set_target(self, t: float, req: SetTarget) -> None:
@@ -184,11 +191,11 @@ class OperatorRequests:
         for n in names:
             st = self.station(n)
             if st.scheduler is not None:  # a schedule runs: retune the stage in force
-                self.event(t, "info", f"{st.scheduler.retune(gains)} for {n}", n)
+                self.journal.event(t, "info", f"{st.scheduler.retune(gains)} for {n}", n)
                 continue
             st.hl_params = replace(st.hl_params, gains=gains)
             st.controller.params = st.hl_params
-        self.event(t, "info", f"gains of {', '.join(names)}: kp {gains.kp}, kd {gains.kd}")
+        self.journal.event(t, "info", f"gains of {', '.join(names)}: kp {gains.kp}, kd {gains.kd}")
         self._answer(t, req, True, f"gains set for {', '.join(names)}")
 
     def _action(self, t: float, req: VehicleAction) -> None:
@@ -216,8 +223,8 @@ class OperatorRequests:
         flying = h is not None and h > self.settings.airborne_m and st.mode is not StationMode.IDLE
         if action == "kill":
             st.idle()
-            self.event(t, "error", f"KILL {name}", name)
-            return self._command(t, v, CommandKind.KILL, rid, "KILL")
+            self.journal.event(t, "error", f"KILL {name}", name)
+            return self.command(t, v, CommandKind.KILL, rid, "KILL")
         if action == "land":
             self.fleet.land(name)
             return f"{name} landing"
@@ -236,16 +243,19 @@ class OperatorRequests:
             return f"{name} idle"
         if action == "disarm":
             st.idle()
-            return self._command(t, v, CommandKind.DISARM, rid, "disarm")
+            return self.command(t, v, CommandKind.DISARM, rid, "disarm")
         # arm, calibrate: from idle only
         if st.mode is not StationMode.IDLE:
             raise ValidationError(f"{name} is in {st.mode.value}: {action} from idle only")
         kind = CommandKind.ARM if action == "arm" else CommandKind.CALIBRATE
-        return self._command(t, v, kind, rid, action)
+        return self.command(t, v, kind, rid, action)
 
-    def _command(
+    def command(
         self, t: float, v: VehicleState, kind: CommandKind, rid: int | None, what: str
     ) -> str | None:
+        """Queue command `kind` for `v` (acknowledged, retried by `StationCore.service`), part of
+        request `rid` if not None; a note instead if v1 cannot carry it (kill only). Raises
+        `ValidationError` if it cannot be sent."""
         if v.protocol != "v2" or v.encoder is None:
             if kind is CommandKind.KILL:
                 return (
@@ -277,10 +287,12 @@ class OperatorRequests:
         ok = not pend.failures
         self._answer(t, pend.request, ok, "; ".join(pend.failures + pend.notes))
 
-    def _resolve(self, t: float, v: VehicleState, p: Pending, ok: bool, msg: str) -> None:
+    def resolve(self, t: float, v: VehicleState, p: Pending, ok: bool, msg: str) -> None:
+        """A pending command of `v` is done (acknowledged, refused or given up): its request is
+        answered once all its vehicles are; a failed command of no request is an event."""
         if p.request_id is None:
             if not ok:
-                self.event(t, "warning", msg, v.name)
+                self.journal.event(t, "warning", msg, v.name)
             return
         pend = self._requests.get(p.request_id)
         if pend is None:
@@ -295,8 +307,9 @@ class OperatorRequests:
         for v in self.v.values():
             self.station(v.name).idle()
             if v.protocol == "v2" and v.connected() and v.armed:
-                self._command(t, v, CommandKind.DISARM, None, "disarm")
-        self.event(t, "info", "shutdown: stations idle, armed vehicles disarmed")
+                self.command(t, v, CommandKind.DISARM, None, "disarm")
+        self.journal.event(t, "info", "shutdown: stations idle, armed vehicles disarmed")
 
     def commands_pending(self) -> bool:
+        """Whether any vehicle has a command not yet acknowledged or given up."""
         return any(v.pending for v in self.v.values())

@@ -1,10 +1,12 @@
 """The real-time shell around `StationCore`: clock, ports, motion capture, log file, UI pipe.
 
-Split by concept: this file is the loop (`Runtime`) and its options; the input and output
-between ticks (ports, motion capture, the UI pipe, the guard before a tick) is the mixin
-`runtime_io.RuntimeIO`; the process boundary (`RuntimeProcess`, the UI outbox, `RunSummary`)
-is `runtime_proc`, the thread's scheduling class and the late-tick trace are `runtime_loop`.
-All are importable from here.
+Split by concept: this file is the loop (`Runtime`) and its options. `Runtime` owns the core,
+the links, the motion capture source, the log writer, the UI outbox, the period statistics,
+the loop trace, its clock origin and its `Lifecycle` (stop, shutdown); the input and output
+between ticks (ports, motion capture, the UI pipe, the guard before a tick) is its `io`, a
+`RuntimeIO` (`groundstation.runtime.io`) handed those pieces. The process boundary
+(`RuntimeProcess`, the UI outbox, `RunSummary`) is `groundstation.runtime.process`; the
+thread's scheduling class and the late-tick trace are `groundstation.runtime.loop`.
 
 It decides nothing. One loop, in its own process (`RuntimeProcess`) so that drawing the UI
 never disturbs it:
@@ -16,12 +18,12 @@ never disturbs it:
     tick: core.tick(t) → set point frames → ports; resend/expire commands; reopen lost ports
     every 1/snapshot_hz: Snapshot → UI;  always: events and answers → UI, records → MCAP
 
-Timing: input is handled until a guard before a tick (`runtime_io.INPUT_GUARD_S`, or 1.5 ×
-the longest recent handling); then the loop only sleeps (and spins the last
-`runtime_io.SPIN_S`), and the tick takes what arrived meanwhile first, so handling input does
-not delay the tick; only a kill (`is_urgent`) is handled in the guard too, at once
-(`runtime_io` says how). The process runs in a session of its own (its own autogroup: the
-drawing UI does not share its CPU share).
+Timing: input is handled until a guard before a tick (`io.INPUT_GUARD_S`, or 1.5 × the
+longest recent handling); then the loop only sleeps (and spins the last `io.SPIN_S`), and the
+tick takes what arrived meanwhile first, so handling input does not delay the tick; only a kill
+(`is_urgent`) is handled in the guard too, at once (`groundstation.runtime.io` says how). The
+process runs in a session of its own (its own autogroup: the drawing UI does not share its CPU
+share).
 `LoopTrace` blames each late tick on a cause (`RunSummary.trace`). The log file's
 chunk flush (zstd, ~1 s of data) is triggered only right after a tick, never just before
 one, and the file itself is written by a background thread (`bgfile`), so a disk that stalls
@@ -43,12 +45,13 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import IO, Any, cast
 
-from groundstation.bus import EventRecord, Shutdown, Snapshot, UiRequest
+from groundstation.bus import EventRecord, Shutdown, Snapshot
 from groundstation.mcaplog.bgfile import BackgroundFile
 from groundstation.mcaplog.writer import LogWriter
 from groundstation.mocap.udp import UdpMocapSource, open_mocap
 from groundstation.runtime.core import StationCore
 from groundstation.runtime.io import RuntimeIO
+from groundstation.runtime.lifecycle import Lifecycle
 from groundstation.runtime.links import Link
 from groundstation.runtime.loop import LoopTrace, apply_scheduling
 from groundstation.runtime.process import Outbox, RunSummary
@@ -87,8 +90,13 @@ class RuntimeOptions:
         return Path("logs") / time.strftime("gs-%Y%m%d-%H%M%S.mcap")
 
 
-class Runtime(RuntimeIO):
-    """The shell. `run()` returns when asked to stop (Shutdown, SIGTERM, pipe closed, duration)."""
+class Runtime:
+    """The shell. `run()` returns when asked to stop (Shutdown, SIGTERM, pipe closed, duration).
+
+    Owns the core, the links, the mocap source, the UI's end of the pipe and its outbox, the log
+    writer, the period statistics, the loop trace, the clock origin and the lifecycle; `io`
+    (a `RuntimeIO`) moves input and output between ticks with those it is handed.
+    """
 
     def __init__(self, opts: RuntimeOptions, conn: Connection | None = None) -> None:
         self.opts = opts
@@ -117,24 +125,38 @@ class Runtime(RuntimeIO):
         )
         self.outbox = Outbox(conn)
         self.period = PeriodStats(opts.settings.dt)
-        self._stop = False
-        self._stop_reason = ""
+        self.lifecycle = Lifecycle()
         self._t0 = time.monotonic()
-        self._shutdown_t: float | None = None
         self.scheduling = "normal"
         self.trace = LoopTrace()
-        self._inbox: list[UiRequest] = []  # received from the UI, not yet handled
+        self.io = RuntimeIO(
+            self.core,
+            self.links,
+            self.mocap,
+            conn,
+            self.settings,
+            self.trace,
+            self.lifecycle,
+            self.now,
+        )
 
     def now(self) -> float:
+        """The runtime clock: seconds since the loop started (since construction before)."""
         return time.monotonic() - self._t0
 
     def stop(self, reason: str = "") -> None:
-        self._stop = True
-        self._stop_reason = reason
+        """Stop the loop (it returns before its next tick), saying why."""
+        self.lifecycle.stop(reason)
 
-    def _begin_shutdown(self, t: float) -> None:
-        if self._shutdown_t is None:
-            self._shutdown_t = t
+    # the input side's steps, by their former names (tests drive them one by one)
+    def _service_links(self, t: float) -> None:
+        self.io.service_links(t)
+
+    def _guard_sleep(self, seconds: float) -> None:
+        self.io.guard_sleep(seconds)
+
+    def _handle_input(self, timeout: float) -> bool:
+        return self.io.handle_input(timeout)
 
     def _publish(self) -> None:
         events, results, records = self.core.drain()
@@ -154,7 +176,7 @@ class Runtime(RuntimeIO):
             self.scheduling += ", own session"
         self._t0 = time.monotonic()
         self.writer.clock_origin(self._t0)  # so that replay can merge the emulator's log
-        self._service_links(0.0)
+        self.io.service_links(0.0)
         self.core.event(0.0, "info", f"runtime: {s.rate_hz:g} Hz, scheduling {self.scheduling}")
         self._publish()
         gc.collect()
@@ -165,11 +187,12 @@ class Runtime(RuntimeIO):
         next_loop_rec = 1.0
         next_late = 0.0
         error: str | None = None
+        io, life = self.io, self.lifecycle
         try:
-            while not self._stop:
+            while not life.stopped:
                 due = self._t0 + k * dt
-                self._wait_until(due)
-                if self._stop:
+                io.wait_until(due)
+                if life.stopped:
                     break
                 now = time.monotonic()
                 t = now - self._t0
@@ -180,11 +203,11 @@ class Runtime(RuntimeIO):
                         next_late = t + 1.0  # at most one such warning a second
                         msg = f"HL loop: a period off by {err * 1e3:.1f} ms"
                         self.core.event(t, "warning", msg)
-                self._handle_input(0.0)  # what arrived during the guard, before the tick
+                io.handle_input(0.0)  # what arrived during the guard, before the tick
                 self.core.tick(t)
-                self._write_links(t)
+                io.write_links(t)
                 self.core.service(t)
-                self._service_links(t)
+                io.service_links(t)
                 if t >= next_snapshot:
                     next_snapshot = t + 1.0 / s.snapshot_hz
                     self.outbox.put(self._snapshot(t))
@@ -196,12 +219,12 @@ class Runtime(RuntimeIO):
                 self.writer.maybe_flush()
                 self.trace.done(time.monotonic())
                 if self.opts.duration_s is not None and t >= self.opts.duration_s:
-                    self._begin_shutdown(t)
+                    life.begin_shutdown(t)
                     self.core.handle(t, Shutdown())
-                if self._shutdown_t is not None and (
-                    not self.core.commands_pending() or t - self._shutdown_t > SHUTDOWN_GRACE_S
+                if life.shutdown_t is not None and (
+                    not self.core.commands_pending() or t - life.shutdown_t > SHUTDOWN_GRACE_S
                 ):
-                    self.stop(self._stop_reason or "shutdown")
+                    self.stop(life.reason or "shutdown")
                 k += 1
                 behind = time.monotonic() - (self._t0 + k * dt)
                 if behind > dt:  # a stall: skip the missed ticks rather than burst
@@ -239,7 +262,7 @@ class Runtime(RuntimeIO):
         self.trace.remove_gc_hook()
         with contextlib.suppress(Exception):
             self.core.loop_record(t, *self._pcts(), self._loop_extra())
-            self.core.event(t, "info", f"runtime stopped ({self._stop_reason or 'error'})")
+            self.core.event(t, "info", f"runtime stopped ({self.lifecycle.reason or 'error'})")
             self._publish()
             self.outbox.put(self._snapshot(t))
         for link in self.links.values():

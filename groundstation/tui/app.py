@@ -33,7 +33,7 @@ from groundstation.bus import (
 )
 from groundstation.tui.bindings import ALWAYS, BINDINGS, NUDGE_M, NUDGE_YAW_DEG, replay_bindings
 from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected, request_text
-from groundstation.tui.replay.actions import REPLAY_REFUSAL, ReplayActions
+from groundstation.tui.replay.actions import REPLAY_REFUSAL, ReplayActions, live_only_refusal
 from groundstation.tui.replay.controls import ReplayControls
 from groundstation.tui.status import status_text
 from groundstation.tui.widgets.event_log import EventLog
@@ -43,7 +43,10 @@ from groundstation.tui.widgets.scenario_panel import ScenarioPanel
 from groundstation.tui.widgets.vehicle_column import VehicleColumn, column_id
 
 
-class QuadlinkApp(ReplayActions, App[None], inherit_bindings=False):
+class QuadlinkApp(App[None], inherit_bindings=False):
+    """The operator's app. Owns its panels, the poll of `client` and, in a replay, the replay
+    keys' `ReplayActions` (handed the replay, the event log and the replay bar's repaint)."""
+
     CSS_PATH = "quadlink.tcss"
     AUTO_FOCUS = None  # letters are commands; a field takes them only when the operator clicks it
     ENABLE_COMMAND_PALETTE = False
@@ -75,6 +78,12 @@ class QuadlinkApp(ReplayActions, App[None], inherit_bindings=False):
         self._started_wall = self.clock()
         # a replay (ReplayClient or alike): replay bar and keys; live-only keys refuse
         self.replay: ReplayControls | None = client if isinstance(client, ReplayControls) else None
+        self.replay_bar: ReplayBar | None = None  # made in compose, in a replay
+        self.replay_actions: ReplayActions | None = (
+            None
+            if self.replay is None
+            else ReplayActions(self.replay, self.log_event, self._repaint_replay_bar)
+        )
         self.help_bindings = list(BINDINGS)
         if self.replay is not None:
             self.help_bindings = list(replay_bindings())
@@ -96,7 +105,7 @@ class QuadlinkApp(ReplayActions, App[None], inherit_bindings=False):
                 button.can_focus = False
                 button.display = self.replay is None  # a replay cannot fly anything
                 yield button
-        self.replay_bar: ReplayBar | None = None
+        self.replay_bar = None
         if self.replay is not None:
             self.replay_bar = ReplayBar(self.replay, id="replay-bar")
             yield self.replay_bar
@@ -157,6 +166,9 @@ class QuadlinkApp(ReplayActions, App[None], inherit_bindings=False):
             elif isinstance(item, RequestResult):
                 self._on_result(item)
         self._show_status()
+        self._repaint_replay_bar()
+
+    def _repaint_replay_bar(self) -> None:
         if self.replay_bar is not None:
             self.replay_bar.refresh_from_client()
 
@@ -252,6 +264,26 @@ class QuadlinkApp(ReplayActions, App[None], inherit_bindings=False):
     @on(Button.Pressed, "#kill")
     def _kill_pressed(self) -> None:
         self.action_kill()
+
+    # the replay keys (bound in a replay only: `replay_bindings`)
+    def action_replay_toggle(self) -> None:
+        if self.replay_actions is not None:
+            self.replay_actions.toggle()
+
+    def action_replay_speed(self, factor: float) -> None:
+        if self.replay_actions is not None:
+            self.replay_actions.speed(factor)
+
+    def action_replay_seek(self, dt: float) -> None:
+        if self.replay_actions is not None:
+            self.replay_actions.seek(dt)
+
+    def action_replay_next_event(self) -> None:
+        if self.replay_actions is not None:
+            self.replay_actions.next_event()
+
+    def action_refuse_live(self, binding_id: str) -> None:
+        self.log_event(None, "warning", live_only_refusal(binding_id))
 
     def action_kill(self) -> None:
         self.send(VehicleAction("*", "kill"))

@@ -1,55 +1,65 @@
-"""The replay keys of the app (play/pause, speed, seek, next event), as a mixin.
+"""What the replay keys do (play/pause, speed, seek, next event), on a replay's controls.
 
-`QuadlinkApp` mixes this in; the actions act only when the app's client is a replay
-(`self.replay`, a `ReplayControls`) and refuse live-only keys with a message.
+`QuadlinkApp` owns a `ReplayActions` when its client is a replay (a `ReplayControls`) and its
+`action_replay_*` key actions delegate to it; live-only keys refuse in a replay with
+`live_only_refusal`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from groundstation.tui.replay.controls import ReplayControls, clamp_speed
-from groundstation.tui.widgets.replay_bar import ReplayBar
 
 REPLAY_REFUSAL = "replay: logs cannot be commanded"
 
+# the app's event log: (time or None, level, message)
+LogEvent = Callable[[float | None, str, str], None]
+
+
+def live_only_refusal(binding_id: str) -> str:
+    """What the operator is told when a live-only key is pressed in a replay."""
+    return f"REFUSED {binding_id}: {REPLAY_REFUSAL} (live only)"
+
 
 class ReplayActions:
-    """Needs `replay`, `replay_bar` and `log_event` from the app."""
+    """The replay keys' effects. Owns nothing: it is handed the replay's controls, the app's
+    event log (`log_event`) and how to repaint the replay bar (`repaint`)."""
 
-    replay: ReplayControls | None
-    replay_bar: ReplayBar | None
+    def __init__(
+        self, controls: ReplayControls, log_event: LogEvent, repaint: Callable[[], None]
+    ) -> None:
+        self.controls = controls
+        self.log_event = log_event
+        self.repaint = repaint
 
-    def log_event(self, t: float | None, level: str, message: str) -> None:
-        raise NotImplementedError
-
-    def _replay_did(self, what: str | None = None) -> None:
+    def _did(self, what: str | None = None) -> None:
         """After a replay key: log what it did and repaint the bar at once; the panels follow
         at the next poll (not polled here: two polls at once could both remount the columns)."""
         if what is not None:
             self.log_event(None, "op", what)
-        if self.replay_bar is not None:
-            self.replay_bar.refresh_from_client()
+        self.repaint()
 
-    def action_replay_toggle(self) -> None:
-        if self.replay is not None:
-            self.replay.toggle()
-            self._replay_did("replay " + ("playing" if self.replay.playing else "paused"))
+    def toggle(self) -> None:
+        """Play or pause."""
+        rc = self.controls
+        rc.toggle()
+        self._did("replay " + ("playing" if rc.playing else "paused"))
 
-    def action_replay_speed(self, factor: float) -> None:
-        if self.replay is not None:
-            self.replay.set_speed(clamp_speed(self.replay.speed * factor))
-            self._replay_did(f"replay speed {self.replay.speed:g}×")
+    def speed(self, factor: float) -> None:
+        """Multiply the replay speed by `factor` (within the replay's limits)."""
+        rc = self.controls
+        rc.set_speed(clamp_speed(rc.speed * factor))
+        self._did(f"replay speed {rc.speed:g}×")
 
-    def action_replay_seek(self, dt: float) -> None:
-        if self.replay is not None:
-            rc = self.replay
-            rc.seek(rc.t - rc.timeline.t0 + dt)
-            self._replay_did()
+    def seek(self, dt: float) -> None:
+        """Jump `dt` seconds forward (negative: back)."""
+        rc = self.controls
+        rc.seek(rc.t - rc.timeline.t0 + dt)
+        self._did()
 
-    def action_replay_next_event(self) -> None:
-        if self.replay is not None:
-            if not self.replay.next_event():
-                self.log_event(None, "info", "replay: no further event in the log")
-            self._replay_did()
-
-    def action_refuse_live(self, binding_id: str) -> None:
-        self.log_event(None, "warning", f"REFUSED {binding_id}: {REPLAY_REFUSAL} (live only)")
+    def next_event(self) -> None:
+        """Jump to the next event in the log, or say there is none."""
+        if not self.controls.next_event():
+            self.log_event(None, "info", "replay: no further event in the log")
+        self._did()
