@@ -39,9 +39,9 @@ from typing import Any
 
 from textual._compositor import CompositorUpdate  # to encode updates as a terminal would
 
-from groundstation.bus import SetTarget, Snapshot, VehicleAction
+from groundstation.bus import RunSummary, SetTarget, Snapshot, VehicleAction
 from groundstation.runtime.emulator import Emulator, EmulatorOptions
-from groundstation.runtime.process import RunSummary, RuntimeProcess
+from groundstation.runtime.process import RuntimeProcess
 from groundstation.runtime.settings import RuntimeSettings
 from groundstation.tui import app as app_module
 from groundstation.tui.app import QuadlinkApp

@@ -1,7 +1,8 @@
 """What flows between the ground station's runtime (the high-level loop) and its UI.
 
 The runtime runs in its own process so that drawing never disturbs the 20 Hz loop. It sends
-`Snapshot`s (state down, ~10 Hz) and `EventRecord`s; the UI sends `UiRequest`s (messages up).
+`Snapshot`s (state down, ~10 Hz), `EventRecord`s and, last, a `RunSummary`; the UI sends
+`UiRequest`s (messages up).
 Everything here is a frozen, picklable dataclass with SI units inside and the unit in the name
 where it is not SI; the UI converts to degrees for display.
 """
@@ -9,6 +10,7 @@ where it is not SI; the UI converts to degrees for display.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 
 # --------------------------------------------------------------------------- state down
@@ -183,3 +185,24 @@ class RuntimeClient:
 
     def close(self) -> None:
         raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """What a finished run measured (sent up the pipe last)."""
+
+    duration_s: float
+    ticks: int
+    rate_hz: float
+    period_error_p50_s: float | None
+    period_error_p99_s: float | None
+    period_error_max_s: float
+    overruns: int
+    cpu_user_s: float
+    cpu_system_s: float
+    log_path: str
+    latency: dict[str, tuple[float | None, float | None]]  # vehicle → (p50, p99) [s]
+    reconnects: dict[str, int]
+    error: str | None = None
+    scheduling: str = "normal"
+    trace: dict[str, Any] = field(default_factory=dict)  # LoopTrace.summary(): late ticks, why

@@ -11,7 +11,7 @@ from groundstation.runtime.emulator import Emulator, EmulatorOptions, free_udp_p
 from groundstation.runtime.errors import EmulatorError
 from groundstation.runtime.links import CONNECTED, CONNECTING, LOST, Link, stale_symlink
 from groundstation.runtime.loop import EMULATOR_RT_PRIORITY, LoopTrace, apply_scheduling
-from groundstation.runtime.process import RunSummary, RuntimeProcess
+from groundstation.runtime.process import RuntimeProcess
 from groundstation.runtime.settings import RuntimeSettings
 from groundstation.runtime.shell import Runtime, RuntimeOptions
 from groundstation.runtime.stats import LatencyTracker, PeriodStats, RateMeter, downlink_floor_s
@@ -30,7 +30,6 @@ __all__ = [
     "LoopTrace",
     "PeriodStats",
     "RateMeter",
-    "RunSummary",
     "Runtime",
     "RuntimeOptions",
     "RuntimeProcess",

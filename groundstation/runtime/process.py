@@ -1,6 +1,6 @@
 """The runtime's process boundary: the child process (`RuntimeProcess`, what the UI holds),
-its entry point, the bounded outbox that writes the pipe to the UI from a thread, and the
-`RunSummary` sent up that pipe last.
+and its entry point. The child's end of the pipe is `Outbox` (runtime/outbox.py); the
+`RunSummary` it sends up last is in `groundstation.bus`.
 
 The child starts a session of its own (see `_child_main`) and ignores SIGINT: the parent
 decides when it stops (`Shutdown`, or the pipe closing).
@@ -12,17 +12,15 @@ import contextlib
 import multiprocessing as mp
 import os
 import signal
-import threading
 import time
-from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from groundstation.bus import (
     EventRecord,
     RequestResult,
+    RunSummary,
     RuntimeClient,
     Shutdown,
     Snapshot,
@@ -31,82 +29,6 @@ from groundstation.bus import (
 
 if TYPE_CHECKING:
     from groundstation.runtime.shell import RuntimeOptions
-
-
-@dataclass(frozen=True)
-class RunSummary:
-    """What a finished run measured (sent up the pipe last)."""
-
-    duration_s: float
-    ticks: int
-    rate_hz: float
-    period_error_p50_s: float | None
-    period_error_p99_s: float | None
-    period_error_max_s: float
-    overruns: int
-    cpu_user_s: float
-    cpu_system_s: float
-    log_path: str
-    latency: dict[str, tuple[float | None, float | None]]  # vehicle → (p50, p99) [s]
-    reconnects: dict[str, int]
-    error: str | None = None
-    scheduling: str = "normal"
-    trace: dict[str, Any] = field(default_factory=dict)  # LoopTrace.summary(): late ticks, why
-
-
-class Outbox:
-    """Bounded queue to the UI pipe, written by a thread: the loop never blocks on the UI."""
-
-    def __init__(self, conn: Connection | None, max_items: int = 2000) -> None:
-        self.conn = conn
-        self._q: deque[object] = deque(maxlen=max_items)
-        self._snapshot: Snapshot | None = None
-        self._cv = threading.Condition()
-        self._closed = False
-        self.dropped = 0
-        self._thread = threading.Thread(target=self._run, name="ui-outbox", daemon=True)
-        if conn is not None:
-            self._thread.start()
-
-    def put(self, item: object) -> None:
-        if self.conn is None:
-            return
-        with self._cv:
-            if isinstance(item, Snapshot):
-                if self._snapshot is not None:
-                    self.dropped += 1
-                self._snapshot = item  # only the newest matters
-            else:
-                if len(self._q) == self._q.maxlen:
-                    self.dropped += 1
-                self._q.append(item)
-            self._cv.notify()
-
-    def _run(self) -> None:
-        assert self.conn is not None
-        while True:
-            with self._cv:
-                while not self._q and self._snapshot is None and not self._closed:
-                    self._cv.wait()
-                if not self._q and self._snapshot is None and self._closed:
-                    return
-                items = list(self._q)
-                self._q.clear()
-                if self._snapshot is not None:
-                    items.append(self._snapshot)
-                    self._snapshot = None
-            try:
-                for it in items:
-                    self.conn.send(it)
-            except (BrokenPipeError, EOFError, OSError):
-                return
-
-    def close(self, timeout: float = 2.0) -> None:
-        with self._cv:
-            self._closed = True
-            self._cv.notify()
-        if self._thread.is_alive():
-            self._thread.join(timeout)
 
 
 def _child_main(conn: Connection, opts: RuntimeOptions) -> None:

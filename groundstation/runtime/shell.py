@@ -5,7 +5,7 @@ the links, the motion capture source, the log writer, the UI outbox, the period 
 the loop trace, its clock origin and its `Lifecycle` (stop, shutdown); the input and output
 between ticks (ports, motion capture, the UI pipe, the guard before a tick) is its `io`, a
 `RuntimeIO` (`groundstation.runtime.io`) handed those pieces. The process boundary
-(`RuntimeProcess`, the UI outbox, `RunSummary`) is `groundstation.runtime.process`; the
+(`RuntimeProcess`) is `groundstation.runtime.process`, the UI outbox `runtime.outbox`; the
 thread's scheduling class and the late-tick trace are `groundstation.runtime.loop`.
 
 It decides nothing. One loop, in its own process (`RuntimeProcess`) so that drawing the UI
@@ -45,7 +45,7 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import IO, Any, cast
 
-from groundstation.bus import EventRecord, Shutdown, Snapshot
+from groundstation.bus import EventRecord, RunSummary, Shutdown, Snapshot
 from groundstation.mcaplog.bgfile import BackgroundFile
 from groundstation.mcaplog.writer import LogWriter
 from groundstation.mocap.udp import UdpMocapSource, open_mocap
@@ -54,7 +54,7 @@ from groundstation.runtime.io import RuntimeIO
 from groundstation.runtime.lifecycle import Lifecycle
 from groundstation.runtime.links import Link
 from groundstation.runtime.loop import LoopTrace, apply_scheduling
-from groundstation.runtime.process import Outbox, RunSummary
+from groundstation.runtime.outbox import Outbox
 from groundstation.runtime.settings import RuntimeSettings
 from groundstation.runtime.stats import PeriodStats
 from groundstation.runtime.vehicle import VehiclePort, ns

@@ -36,11 +36,11 @@ from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected, re
 from groundstation.tui.replay.actions import REPLAY_REFUSAL, ReplayActions, live_only_refusal
 from groundstation.tui.replay.controls import ReplayControls
 from groundstation.tui.status import status_text
+from groundstation.tui.widgets.column import VehicleColumn, column_id
 from groundstation.tui.widgets.event_log import EventLog
 from groundstation.tui.widgets.help_screen import HelpScreen
 from groundstation.tui.widgets.replay_bar import ReplayBar
 from groundstation.tui.widgets.scenario_panel import ScenarioPanel
-from groundstation.tui.widgets.vehicle_column import VehicleColumn, column_id
 
 
 class QuadlinkApp(App[None], inherit_bindings=False):

@@ -48,6 +48,7 @@ MOVES: dict[str, str] = {
     f"{GS}.mcaplog.schema_build": f"{GS}.mcaplog.schemas.build",
     f"{GS}.tui.replay_actions": f"{GS}.tui.replay.actions",
     f"{GS}.tui.replay_controls": f"{GS}.tui.replay.controls",
+    f"{GS}.tui.widgets.vehicle_column": f"{GS}.tui.widgets.column",  # beside vehicle_panel
     # firmware_emu
     f"{FE}.aero": f"{FE}.coupling.aero",
     f"{FE}.autopilot": f"{FE}.autopilot.autopilot",

@@ -2,6 +2,7 @@
 scenario panel, event log, replay bar, help.
 """
 
+from groundstation.tui.widgets.column import VehicleColumn, column_id
 from groundstation.tui.widgets.event_log import EventLog
 from groundstation.tui.widgets.fmt import deg, num
 from groundstation.tui.widgets.help_screen import HelpScreen
@@ -9,7 +10,6 @@ from groundstation.tui.widgets.plots import BrailleChart
 from groundstation.tui.widgets.replay_bar import ReplayBar
 from groundstation.tui.widgets.scenario_panel import ScenarioPanel
 from groundstation.tui.widgets.setpoint import SetpointEntry
-from groundstation.tui.widgets.vehicle_column import VehicleColumn, column_id
 from groundstation.tui.widgets.vehicle_panel import flight_text, truth_text, vehicle_text
 
 __all__ = [

@@ -32,7 +32,7 @@ from groundstation.bus import SetGains, Snapshot, StartScenario
 from groundstation.control.schedule import GainSchedule
 from groundstation.scenarios.catalogue import INTERCEPT_SCHEDULE, LIVE_SCENARIOS, SCHEDULES
 from groundstation.tui.messages import Request
-from groundstation.tui.widgets.vehicle_column import column_id
+from groundstation.tui.widgets.column import column_id
 
 SCENARIOS = tuple((s.name, s.description) for s in LIVE_SCENARIOS.values())
 TERMS = ("kp", "kd")
