@@ -9,7 +9,7 @@ emulator's work adds to the scheduler's own jitter on this machine.
     .venv/bin/python benchmarks/serve_loop.py [--seconds 10] [--emu "CMD"]
 
 ``--emu`` runs another build of the emulator (e.g. ``"env PYTHONPATH=/tmp/old
-.venv/bin/python -m firmware_emu.cli.main"``) for before/after comparisons on the same machine
+.venv/bin/python -m firmware_emu"``) for before/after comparisons on the same machine
 load. The emulator's own report also says why its late ticks were late (work over budget or
 a late wake-up); it is printed as is. The machine's load average is printed too: on a busy
 2-core machine the scheduler's wake-up latency, not the emulator, sets the p99. ``--fifo``

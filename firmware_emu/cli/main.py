@@ -14,8 +14,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from firmware_emu.cli.choices import SCENARIO_NAMES, SERVE_SCENARIO_NAMES
 from firmware_emu.cli.sim import cmd_compare, cmd_sim, gain_list
-from firmware_emu.scenarios import scenario_names
+from groundstation.cli.pipes import run_piped
 
 
 def _cmd_list(_: argparse.Namespace) -> int:
@@ -78,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the scenarios").set_defaults(func=_cmd_list)
     s = sub.add_parser("sim", help="run a scenario in lockstep, headless")
-    s.add_argument("scenario", choices=scenario_names())
+    s.add_argument("scenario", choices=SCENARIO_NAMES)
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--duration", type=float, default=None, help="flight seconds (override)")
     s.add_argument("--out", default=None, help="MCAP path (default logs/SCENARIO-seedN.mcap)")
@@ -172,7 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument(
         "--scenario",
         default=None,
-        choices=[n for n in scenario_names() if n != "luukkonen2011"],
+        choices=SERVE_SCENARIO_NAMES,
         help="place the vehicles as this scenario does",
     )
     v.add_argument(
@@ -226,13 +227,19 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
     except KeyError as e:
         print(f"firmware-emu: {e.args[0]}", file=sys.stderr)
         return 2
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The program (console script, `python -m firmware_emu`); a closed stdout pipe ends it quietly
+    (`groundstation.cli.pipes`)."""
+    return run_piped(_main, argv)
 
 
 if __name__ == "__main__":

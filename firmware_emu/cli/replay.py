@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
+import sys
 from typing import Any
-
-from firmware_emu.regression.errors import ReplayError
-from firmware_emu.regression.rerun import parse_overrides, replay_log, report_lines
 
 
 # -- CLI --------------------------------------------------------------------------------------
 def _cmd_replay(args: Any) -> int:
-    import sys
-
+    from firmware_emu.regression.errors import ReplayError
+    from firmware_emu.regression.rerun import parse_overrides, replay_log, report_lines
     from groundstation.mcaplog.recover import usable_log
 
     try:

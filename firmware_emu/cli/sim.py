@@ -17,8 +17,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from firmware_emu.scenarios import get_scenario
-
 DEFAULT_LOG_DIR = Path("logs")
 
 
@@ -149,6 +147,7 @@ def _sim_open_loop(args: argparse.Namespace, out: Path, csv_path: Path, png: Pat
 def _sim_setup(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
     """The scenario with the command line's gains and rates, and the `--fw` overrides; refuses
     (`_RefusedError`) before anything runs or is written."""
+    from firmware_emu.scenarios import get_scenario
     from firmware_emu.sim.errors import SimSetupError
     from firmware_emu.sim.overrides import check_fw_overrides, with_gains, with_hl_rate
 

@@ -1,5 +1,10 @@
-"""`groundstation`: the operator's program from the command line (`main`), and its log commands."""
+"""`groundstation`: the operator's program from the command line, and its log commands.
 
-from groundstation.cli.main import main
+The console script and `python -m groundstation` run `groundstation.cli.main.main`; `logs`
+holds the log subcommands (`log info`, `log recover`, `plot`, `replay`), `pipes` the quiet end
+of output into a closed pipe, `choices` the names the parser offers (no heavy import).
+"""
 
-__all__ = ["main"]
+from groundstation.cli.errors import UsageError
+
+__all__ = ["UsageError"]

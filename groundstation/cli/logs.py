@@ -15,12 +15,16 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from groundstation.mcaplog.errors import McapLogError
-from groundstation.mcaplog.recover import default_output, recover, usable_log
+from groundstation.cli.choices import PLOT_KINDS
+
+# The log commands import `groundstation.mcaplog` (mcap, numpy) and the rest when they run, not
+# here: the parser is built from this module, and `groundstation --help` should not wait for them.
 
 
 def open_logs(paths: list[str]) -> list[Path]:
     """Each log as a readable path, recovering incomplete ones on the fly (and saying so)."""
+    from groundstation.mcaplog.recover import usable_log
+
     out: list[Path] = []
     for p in paths:
         usable, report = usable_log(p)
@@ -36,6 +40,9 @@ def open_logs(paths: list[str]) -> list[Path]:
 
 
 def cmd_recover(args: argparse.Namespace) -> int:
+    from groundstation.mcaplog.errors import McapLogError
+    from groundstation.mcaplog.recover import default_output, recover
+
     dst = Path(args.output) if args.output else default_output(args.log)
     try:
         report = recover(args.log, dst)
@@ -112,12 +119,10 @@ def register(sub: Any, log_sub: Any) -> None:
     rec.add_argument("log")
     rec.add_argument("-o", "--output", default=None, help="default: LOG.recovered.mcap")
     rec.set_defaults(func=cmd_recover)
-    from groundstation.figures.data import KINDS
-
     pl = sub.add_parser("plot", help="figures from logs (several logs are overlaid)")
     pl.add_argument("logs", nargs="+", metavar="LOG.mcap")
     pl.add_argument("--out", required=True, help="PNG to write")
-    pl.add_argument("--kind", default="position", choices=KINDS)
+    pl.add_argument("--kind", default="position", choices=PLOT_KINDS)
     pl.add_argument("--vehicle", action="append", default=[], help="only this vehicle")
     pl.add_argument("--title", default="")
     pl.add_argument("--no-events", dest="events", action="store_false", help="do not mark events")
@@ -141,6 +146,7 @@ def register(sub: Any, log_sub: Any) -> None:
 def cmd_plot(args: argparse.Namespace) -> int:
     from groundstation.figures.data import all_events, figure_panels, run_data
     from groundstation.figures.plots import plot_panels
+    from groundstation.mcaplog.errors import McapLogError
     from groundstation.mcaplog.reader import read_messages
 
     try:
@@ -162,6 +168,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    from groundstation.mcaplog.errors import McapLogError
     from groundstation.replay.client import ReplayClient, Timeline
 
     try:

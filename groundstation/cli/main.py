@@ -25,11 +25,9 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from groundstation.cli.errors import UsageError
 from groundstation.cli.logs import _cmd_log_info
-
-
-class UsageError(ValueError):
-    pass
+from groundstation.cli.pipes import run_piped
 
 
 def _pairs(items: Sequence[str], what: str) -> dict[str, str]:
@@ -287,7 +285,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -295,6 +293,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, ValueError) as e:
         print(f"groundstation: {e}", file=sys.stderr)
         return 2
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The program (console script, `python -m groundstation`); a closed stdout pipe ends it quietly
+    (`groundstation.cli.pipes`)."""
+    return run_piped(_main, argv)
 
 
 if __name__ == "__main__":

@@ -116,7 +116,7 @@ class Emulator:
 
     def command(self) -> list[str]:
         o = self.opts
-        cmd = [sys.executable, "-m", "firmware_emu.cli.main", "serve",
+        cmd = [sys.executable, "-m", "firmware_emu", "serve",
                "--vehicles", str(o.vehicles), "--calibration-s", f"{o.calibration_s:g}",
                "--protocol", o.protocol, "--link", o.link, "--link-dir", str(self.link_dir),
                "--mocap-port", str(o.mocap_port), "--seed", str(o.seed)]  # fmt: skip
