@@ -17,6 +17,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from groundstation.mcaplog.payloads import log_time_ns
+
 DEFAULT_LOG_DIR = Path("logs")
 
 
@@ -115,7 +117,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
 def _sim_open_loop(args: argparse.Namespace, out: Path, csv_path: Path, png: Path) -> bool:
 
     from firmware_emu.scenarios.openloop import run_luukkonen
-    from firmware_emu.sim.log import SimLog, ns
+    from firmware_emu.sim.log import SimLog
     from firmware_emu.sim.outputs import write_states_csv
     from groundstation.figures.plots import PositionSeries, plot_positions
     from groundstation.mcaplog import payloads
@@ -125,7 +127,7 @@ def _sim_open_loop(args: argparse.Namespace, out: Path, csv_path: Path, png: Pat
     log = SimLog(out, metadata={"scenario": "luukkonen2011", "seed": str(args.seed)})
     tp = VehicleTopics.of("quad1")
     for t, y, w in zip(run.t, run.states, run.omega, strict=True):
-        tn = ns(float(t))
+        tn = log_time_ns(float(t))
         log.writer.write(tp.truth_pose, tn, payloads.pose_in_frame(tn, y[0:3], *y[6:9]))
         log.writer.write(
             tp.truth_state,

@@ -14,8 +14,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import IO, Any, cast
 
-from firmware_emu.sim.log import SimLog, ns
+from firmware_emu.sim.log import SimLog
 from groundstation.mcaplog.bgfile import BackgroundFile
+from groundstation.mcaplog.payloads import log_time_ns
 from groundstation.mcaplog.writer import DEFAULT_FLUSH_INTERVAL_S
 from groundstation.protocol.counters import ParserCounters
 
@@ -52,7 +53,7 @@ class ServeLog(SimLog):
     def raw(self, t: float, name: str, direction: str, data: bytes) -> None:
         """Bytes read from (``rx``) or written to (``tx``) a vehicle's port."""
         topic = self.topics(name).serial_rx if direction == "rx" else self.topics(name).serial_tx
-        self.writer.write(topic, ns(t), {"t": t, "n": len(data), "hex": data.hex()})
+        self.writer.write(topic, log_time_ns(t), {"t": t, "n": len(data), "hex": data.hex()})
 
     def link_stats(
         self,
@@ -66,7 +67,7 @@ class ServeLog(SimLog):
         """Parser error counters and both link directions' statistics."""
         self.writer.write(
             self.topics(name).link,
-            ns(t),
+            log_time_ns(t),
             {
                 "bytes_rx": int(uplink.bytes_delivered),
                 "bytes_tx": int(downlink.bytes_sent),

@@ -16,7 +16,7 @@ from firmware_emu.sim.compare import (
 from firmware_emu.sim.coupling import downwash_map, joint_params, pair_data, world_coupling
 from firmware_emu.sim.errors import CompareError, SimError, SimSetupError
 from firmware_emu.sim.link import LockstepLink
-from firmware_emu.sim.log import SimLog, ns
+from firmware_emu.sim.log import SimLog
 from firmware_emu.sim.outputs import plot_recording, recording_series, write_states_csv
 from firmware_emu.sim.overrides import FW_FIXED, check_fw_overrides, with_gains, with_hl_rate
 from firmware_emu.sim.runner import SimConfig, hl_params_for, run_scenario
@@ -40,7 +40,6 @@ __all__ = [
     "downwash_map",
     "hl_params_for",
     "joint_params",
-    "ns",
     "pair_data",
     "plot_recording",
     "recording_series",

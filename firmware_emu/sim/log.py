@@ -25,15 +25,12 @@ from firmware_emu.scenarios.base import ScenarioResult
 from firmware_emu.sim.trace import setup_payload, trace_payload
 from firmware_emu.sim.world import SimVehicle
 from groundstation.mcaplog import payloads
+from groundstation.mcaplog.payloads import log_time_ns
 from groundstation.mcaplog.schemas.registry import LogLevel
 from groundstation.mcaplog.topics import SCENARIO_RESULT_TOPIC, VehicleTopics
 from groundstation.mcaplog.writer import DEFAULT_CHUNK_SIZE, LogWriter
 from groundstation.mocap.frame import MocapFrame
 from groundstation.station.types import StationTick
-
-
-def ns(t: float) -> int:
-    return max(0, round(t * 1e9))
 
 
 def _plain(obj: Any) -> Any:
@@ -83,12 +80,12 @@ class SimLog:
         return t
 
     def event(self, t: float, message: str, level: LogLevel = LogLevel.INFO) -> None:
-        self.writer.event(ns(t), message, level)
+        self.writer.event(log_time_ns(t), message, level)
 
     def vehicle_sample(self, t: float, name: str, v: SimVehicle) -> None:
         tp = self.topics(name)
         y = v.state
-        tn = ns(t)
+        tn = log_time_ns(t)
         self.writer.write(tp.truth_pose, tn, payloads.pose_in_frame(tn, y[0:3], *y[6:9]))
         self.writer.write(
             tp.truth_state,
@@ -115,7 +112,7 @@ class SimLog:
     def fw_setup(self, t: float, name: str, fw: Firmware) -> None:
         """How the firmware twin was built (for `firmware-emu replay`)."""
         if self.record_fw_trace:
-            self.writer.write(self.topics(name).fw_config, ns(t), setup_payload(name, fw))
+            self.writer.write(self.topics(name).fw_config, log_time_ns(t), setup_payload(name, fw))
 
     def fw_trace(
         self,
@@ -130,12 +127,12 @@ class SimLog:
         model), their reply, the IMU sample in and the pulses out."""
         if self.record_fw_trace:
             self.writer.write(
-                self.topics(name).fw_trace, ns(t), trace_payload(t, rx, reply, imu, pulses)
+                self.topics(name).fw_trace, log_time_ns(t), trace_payload(t, rx, reply, imu, pulses)
             )
 
     def hl_tick(self, t: float, name: str, frame: MocapFrame, tick: StationTick) -> None:
         tp = self.topics(name)
-        tn = ns(t)
+        tn = log_time_ns(t)
         self.writer.write(tp.mocap_pose, tn, payloads.pose_in_frame(tn, frame.position, 0, 0,
                                                                     frame.yaw))  # fmt: skip
         if tick.hl is not None:
@@ -143,12 +140,12 @@ class SimLog:
         self.writer.write(tp.setpoint, tn, payloads.setpoint(tick.setpoint))
 
     def autopilot_status(self, t: float, name: str, status: object) -> None:
-        self.writer.write(self.topics(name).autopilot, ns(t), _plain(status))
+        self.writer.write(self.topics(name).autopilot, log_time_ns(t), _plain(status))
 
     def result(self, t: float, result: ScenarioResult) -> None:
         self.writer.write(
             SCENARIO_RESULT_TOPIC,
-            ns(t),
+            log_time_ns(t),
             {
                 "name": result.name,
                 "seed": result.seed,

@@ -34,6 +34,11 @@ def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> Quaternion:
     return (x, y, z, w)
 
 
+def log_time_ns(t: float) -> int:
+    """A log time in integer nanoseconds from seconds (times before 0 are logged at 0)."""
+    return max(0, round(t * 1e9))
+
+
 def timestamp(t_ns: int) -> dict[str, int]:
     """Foxglove time {sec, nsec} from integer nanoseconds (must be >= 0)."""
     if t_ns < 0:

@@ -30,7 +30,12 @@ from __future__ import annotations
 from typing import Any
 
 from groundstation.bus import EventRecord, RequestResult, Snapshot, UiRequest
-from groundstation.mcaplog.payloads import hl_command_from_output, pose_in_frame, setpoint
+from groundstation.mcaplog.payloads import (
+    hl_command_from_output,
+    log_time_ns,
+    pose_in_frame,
+    setpoint,
+)
 from groundstation.mcaplog.topics import LOOP_TOPIC
 from groundstation.mocap.frame import MocapFrame
 from groundstation.protocol import v2
@@ -45,7 +50,6 @@ from groundstation.runtime.vehicle import (
     VehiclePort,
     VehicleState,
     link_stats,
-    ns,
     raw_payload,
     station_payload,
     vehicle_view,
@@ -189,7 +193,7 @@ class StationCore:
         v.last_frame_rx = t
         p = frame.position
         self.journal.record(
-            v.topics.mocap_pose, t, pose_in_frame(ns(frame.t), p, 0.0, 0.0, frame.yaw)
+            v.topics.mocap_pose, t, pose_in_frame(log_time_ns(frame.t), p, 0.0, 0.0, frame.yaw)
         )
 
     # ----------------------------------------------------------------- the tick

@@ -10,10 +10,10 @@ from __future__ import annotations
 from typing import Any
 
 from groundstation.bus import EventRecord, RequestResult
-from groundstation.mcaplog.payloads import log_message
+from groundstation.mcaplog.payloads import log_message, log_time_ns
 from groundstation.mcaplog.schemas.registry import LogLevel
 from groundstation.mcaplog.topics import EVENTS_TOPIC
-from groundstation.runtime.vehicle import LogRecord, ns
+from groundstation.runtime.vehicle import LogRecord
 
 _LEVELS = {"info": LogLevel.INFO, "warning": LogLevel.WARNING, "error": LogLevel.ERROR}
 
@@ -29,7 +29,7 @@ class Journal:
     def event(self, t: float, level: str, message: str, name: str = "station") -> None:
         """An event for the operator at `t`, also logged on the events topic."""
         self.events.append(EventRecord(t, level, message))
-        payload = log_message(ns(t), message, _LEVELS.get(level, LogLevel.INFO), name)
+        payload = log_message(log_time_ns(t), message, _LEVELS.get(level, LogLevel.INFO), name)
         self.log.append(LogRecord(EVENTS_TOPIC, t, payload))
 
     def result(self, result: RequestResult) -> None:

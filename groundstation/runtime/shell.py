@@ -47,6 +47,7 @@ from typing import IO, Any, cast
 
 from groundstation.bus import EventRecord, RunSummary, Shutdown, Snapshot
 from groundstation.mcaplog.bgfile import BackgroundFile
+from groundstation.mcaplog.payloads import log_time_ns
 from groundstation.mcaplog.writer import LogWriter
 from groundstation.mocap.udp import UdpMocapSource, open_mocap
 from groundstation.runtime.core import StationCore
@@ -57,7 +58,7 @@ from groundstation.runtime.loop import LoopTrace, apply_scheduling
 from groundstation.runtime.outbox import Outbox
 from groundstation.runtime.settings import RuntimeSettings
 from groundstation.runtime.stats import PeriodStats
-from groundstation.runtime.vehicle import VehiclePort, ns
+from groundstation.runtime.vehicle import VehiclePort
 from groundstation.scenarios.pair import PairConfig
 from groundstation.station.config import VehicleConfig
 
@@ -161,7 +162,7 @@ class Runtime:
     def _publish(self) -> None:
         events, results, records = self.core.drain()
         for rec in records:
-            self.writer.write(rec.topic, ns(rec.t), rec.payload)
+            self.writer.write(rec.topic, log_time_ns(rec.t), rec.payload)
         for ev in events:
             self.outbox.put(ev)
         for r in results:

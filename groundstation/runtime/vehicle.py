@@ -25,10 +25,6 @@ from groundstation.station.vehicle import VehicleStation
 TELEMETRY_FRAME_BYTES = v2.frame_len(v2.MsgId.TELEMETRY)
 
 
-def ns(t: float) -> int:
-    return max(0, round(t * 1e9))
-
-
 @dataclass(frozen=True)
 class VehiclePort:
     """Which port a vehicle is on, and its protocol."""
