@@ -1,6 +1,6 @@
 """Every top-level definition that moved in the layout change (issue 11) is unchanged.
 
-    python tests/tools/layout_check.py [BASE_COMMIT]
+    python tests/tools/layout_check.py [BASE_COMMIT] [--at COMMIT]
 
 For each module of the tree at BASE_COMMIT (default `layout_moves.BASE_COMMIT`), every
 top-level function, class and assignment is looked up where `layout_moves` says it went and
@@ -27,7 +27,9 @@ HOST_PREFIXES = ("qlcore", "fwdiff")
 
 
 def git(*args: str) -> str:
-    return subprocess.check_output(["git", "-C", str(ROOT), *args], text=True)
+    return subprocess.check_output(
+        ["git", "-C", str(ROOT), *args], text=True, stderr=subprocess.DEVNULL
+    )
 
 
 def module_of(path: str) -> str | None:
@@ -41,11 +43,21 @@ def module_of(path: str) -> str | None:
     return ".".join(parts)
 
 
-def new_path(module: str) -> Path:
+def new_source(module: str, at: str | None) -> str | None:
+    """The module's text in the working tree (at=None) or at commit `at`; None if absent."""
     parts = module.split(".")
-    base = ROOT / "firmware" / "host" if parts[0].startswith(HOST_PREFIXES) else ROOT
+    base = Path("firmware/host") if parts[0].startswith(HOST_PREFIXES) else Path()
     p = base.joinpath(*parts)
-    return p / "__init__.py" if (p / "__init__.py").exists() else p.with_suffix(".py")
+    for cand in (p / "__init__.py", p.with_suffix(".py")):
+        if at is None:
+            if (ROOT / cand).exists():
+                return (ROOT / cand).read_text()
+        else:
+            try:
+                return git("show", f"{at}:{cand.as_posix()}")
+            except subprocess.CalledProcessError:
+                continue
+    return None
 
 
 def top_level(tree: ast.Module) -> dict[str, ast.stmt]:
@@ -179,10 +191,11 @@ def dump(node: ast.AST) -> str:
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("base", nargs="?", default=BASE_COMMIT)
+    ap.add_argument("--at", help="compare with this commit instead of the working tree")
     ap.add_argument("--allow", action="append", default=[], help="MODULE.NAME changed on purpose")
     args = ap.parse_args(argv)
     def_moves = {(m, n): t for m, names, t in DEF_MOVES for n in names}
-    new_trees: dict[Path, dict[str, ast.stmt]] = {}
+    new_trees: dict[str, dict[str, ast.stmt]] = {}
     moved = same = 0
     bad: list[str] = []
     old_source: dict[str, ast.Module] = {}
@@ -196,10 +209,13 @@ def main(argv: list[str]) -> int:
         for name, node in old.items():
             target = def_moves.get((module, name), MOVES.get(module, module))
             new_name = RENAMES.get((module, name), name)
-            p = new_path(target)
-            if p not in new_trees:
-                new_trees[p] = top_level(ast.parse(p.read_text())) if p.exists() else {}
-            new = new_trees[p].get(new_name)
+            for where in (target, module):  # a later move may not have happened at --at
+                if where not in new_trees:
+                    text = new_source(where, args.at)
+                    new_trees[where] = top_level(ast.parse(text)) if text is not None else {}
+                new = new_trees[where].get(new_name)
+                if new is not None:
+                    break
             if target != module:
                 moved += 1
             key = f"{module}.{name} -> {target}.{new_name}"
