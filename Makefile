@@ -12,7 +12,7 @@ CORES  := groundstation/protocol groundstation/control groundstation/station gro
           firmware_emu/physics firmware_emu/coupling firmware_emu/autopilot firmware_emu/link \
           firmware_emu/scenarios firmware_emu/sim firmware_emu/serve firmware_emu/regression
 
-.PHONY: demo sim test lint typecheck pytest bench clean venv firmware
+.PHONY: demo sim test test-fast lint typecheck pytest bench clean venv firmware
 
 venv: $(STAMP)
 
@@ -40,6 +40,11 @@ typecheck: $(STAMP)
 
 pytest: $(STAMP)
 	$(VENV)/bin/pytest -n 2
+
+# The fast tier: every test not marked slow (unit tests, no real-time flights, subprocess runs or
+# seed sweeps; under a minute on two cores). No lint, type check or AVR build.
+test-fast: $(STAMP)
+	$(VENV)/bin/pytest -n 2 -m "not slow"
 
 firmware: $(STAMP)
 	$(MAKE) -C firmware PYTHON=$(abspath $(PY))

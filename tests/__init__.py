@@ -1,0 +1,1 @@
+"""quadlink's tests, one folder per package of the source tree (see tests/conftest.py)."""

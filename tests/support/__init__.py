@@ -1,0 +1,1 @@
+"""Helpers shared by several test modules (`from tests.support.X import ...`); no tests here."""

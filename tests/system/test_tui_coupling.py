@@ -1,0 +1,138 @@
+"""A coupling scenario from the TUI against the real emulator (`serve --couple quad1:quad2`).
+
+The operator opens the scenario panel, sees the pair, starts static-coupling with the button,
+watches the gain schedule advance (the stage in force marked), retunes the stage in force
+live, and sees the vehicles couple and the stack land, all in the panels.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from rich.text import Text
+from textual.widgets import Input, Static
+
+from groundstation.bus import SetTarget, VehicleAction, VehicleView
+from groundstation.runtime.emulator import Emulator, EmulatorOptions
+from groundstation.runtime.process import RuntimeProcess
+from groundstation.scenarios.catalogue import DOCK
+from groundstation.scenarios.pair import PairConfig
+from groundstation.tui.app import QuadlinkApp
+from tests.support.tui import screen_text
+
+# a coupling flight from the TUI in real time (~30 s)
+pytestmark = [pytest.mark.asyncio, pytest.mark.e2e, pytest.mark.slow]
+SIZE = (150, 56)
+
+
+def plain(w: Static) -> str:
+    c = w.content
+    return c.plain if isinstance(c, Text) else str(c)
+
+
+@pytest.mark.timeout(200)
+async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> None:
+    emu = Emulator(
+        EmulatorOptions(
+            vehicles=2, calibration_s=3.0, log=tmp_path / "emu.mcap", couple="quad1:quad2"
+        )
+    )
+    emu.start()
+    pair = PairConfig.parse("quad1:quad2")
+    client = RuntimeProcess(emu.runtime_options(tmp_path / "gs.mcap", pair=pair))
+    try:
+        app = QuadlinkApp(client, title="quadlink coupling test")
+        async with app.run_test(size=SIZE) as pilot:
+
+            def view(v: str) -> VehicleView | None:
+                return app.column(v).panel.view if v in app.vehicles else None
+
+            async def until(what: str, pred: Callable[[], bool], timeout: float) -> None:
+                t0 = time.monotonic()
+                while not pred():
+                    if time.monotonic() - t0 > timeout:
+                        raise AssertionError(f"timed out waiting for {what}")
+                    await pilot.pause(0.05)
+
+            def err(v: str, target: tuple[float, float, float]) -> float:
+                w = view(v)
+                if w is None or w.position is None:
+                    return math.inf
+                return math.dist(w.position, target)
+
+            def calibrated(v: str) -> bool:
+                w = view(v)
+                return w is not None and (w.vehicle_mode or "").upper() == "DISARMED"
+
+            await until("both calibrated", lambda: calibrated("quad1") and calibrated("quad2"), 30)
+            client.send(VehicleAction("*", "arm"))
+            await until("armed", lambda: all((w := view(v)) and w.armed for v in app.vehicles), 5)
+            lo_sp, up_sp = (0.0, 1.5, 1.0), (-1.0, 1.5, 1.95)
+            client.send(SetTarget("quad2", lo_sp))
+            client.send(SetTarget("quad1", up_sp))
+            await until("both hovering", lambda: max(err("quad2", lo_sp), err("quad1", up_sp))
+                        < 0.1, 30)  # fmt: skip
+            await pilot.pause(1.5)
+
+            await pilot.press("s")
+            await until("the pair shown", lambda: "pair: quad1 (upper) above quad2" in
+                        screen_text(app), 3)  # fmt: skip
+            await pilot.click("#start-static-coupling")
+            status = app.query_one("#scenario-status", Static)
+
+            def answer() -> str:
+                return plain(status)
+
+            await until("the runtime's answer", lambda: answer() != "", 5)
+            assert answer().startswith("✓ static-coupling started"), answer()
+
+            def stage() -> str:
+                w = view("quad1")
+                return "" if w is None or w.schedule is None else w.schedule.stage
+
+            await until("the docking stage", lambda: stage() == "dock", 30)
+
+            def shows(*parts: str) -> Callable[[], bool]:
+                return lambda: all(p in screen_text(app) for p in parts)
+
+            # the panel redraws on the next snapshot (≤ 0.1 s); the switches as events arrive
+            await until("the dock stage drawn", shows("schedule intercept", "▶", "intercept:dock",
+                        "launch -> reacquire", "pursuit -> dock"), 3)  # fmt: skip
+            # live retune of the stage in force: the dock gains with kd z raised a little
+            row = app.query_one("#gains-veh-quad1")
+            for term, vals in (("kp", DOCK.kp), ("kd", (*DOCK.kd[:2], 3.3))):
+                for ax, val in zip("xyz", vals, strict=True):
+                    row.query_one(f"#{term}-{ax}", Input).value = f"{val:g}"
+            await pilot.click("#apply-veh-quad1")
+            gain_status = app.query_one("#status-veh-quad1", Static)
+
+            def gain_answer() -> str:
+                return plain(gain_status)
+
+            await until("the Apply press", lambda: gain_answer() != "", 3)
+            await until("the runtime's answer", lambda: gain_answer().startswith("✓"), 5)
+            await until("the retune event", lambda: any("stage dock retuned" in s or
+                        "stage moderate retuned" in s for s in app.schedule_lines), 5)  # fmt: skip
+
+            await until("coupled", lambda: (w := view("quad1")) is not None
+                        and w.station_mode == "coupled", 45)  # fmt: skip
+            w2 = view("quad2")
+            assert w2 is not None and w2.station_mode == "coupled"
+            await until("coupling drawn", shows("station coupled", "joint:moderate",
+                        "static-coupling: coupled"), 3)  # fmt: skip
+
+            await until("the stack landed", lambda: all((w := view(v)) and w.station_mode ==
+                        "idle" for v in app.vehicles), 40)  # fmt: skip
+            await until("disarmed", lambda: all((w := view(v)) and w.armed is False
+                        for v in app.vehicles), 5)  # fmt: skip
+            lo = view("quad2")
+            assert lo is not None and lo.position is not None and lo.position[2] < 0.05
+            await until("done drawn", shows("static-coupling: done"), 3)
+            await pilot.press("ctrl+q")
+    finally:
+        client.stop()
+        emu.close()
