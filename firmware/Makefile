@@ -6,7 +6,7 @@
 #   make bench      the simavr cycle-count harness (ELF)
 #   make cycles     run the harness under simavr; fails above CYCLE_BUDGET_PCT of 80,000 cycles
 #   make wdt-test   the simavr watchdog harness (ELF; board/watchdog.o + bench/wdt_test.cpp)
-#   make wdt-sim    run it under simavr (tests/test_firmware_watchdog.py checks its output)
+#   make wdt-sim    run it under simavr (tests/firmware/test_firmware_watchdog.py checks its output)
 #   make clean
 #
 # Toolchain: Debian's gcc-avr, avr-libc, arduino-core-avr (the Arduino core is compiled from

@@ -179,7 +179,7 @@ int main(void) {
     kv("worst_out", worst.out);
     kv("worst_core", worst.core);
     kv("worst_step", worst.step);
-    /* final state, for the AVR-vs-host check (tests/test_firmware_build.py replays the run) */
+    /* final state, for the AVR-vs-host check (tests/firmware/test_firmware_build.py replays the run) */
     puts0("\nQL_BENCH");
     for (uint8_t k = 0; k < 4; k++) {
         static const char* names[4] = {"p0_mus", "p1_mus", "p2_mus", "p3_mus"};

@@ -16,7 +16,7 @@
  *     that WDRF forces on (no reset loop). Jump to 0.
  *   boot 4, jump: cause must be 0, not a stale WDRF. End (cli + sleep: simavr exits).
  * A fifth boot means a reset loop: reported as reset_loop=1, and the run ends.
- * Output: "QL_WDT k=v" lines on UART0 (tests/test_firmware_watchdog.py parses them).
+ * Output: "QL_WDT k=v" lines on UART0 (tests/firmware/test_firmware_watchdog.py parses them).
  */
 #include <avr/interrupt.h>
 #include <avr/io.h>

@@ -8,7 +8,7 @@ loop are in ESC microseconds: ``u [µs] = K_P [µs/(rad/s)] · e_rate + K_I [µs
 for a chosen rate-loop crossover ``ω_c`` (``K_P = ω_c / b``), the integral zero sits a fixed
 ratio below ``ω_c`` and the angle P gain a fixed ratio below ``ω_c``. The crossover is capped by
 the motor lag (``ω_c ≤ 0.55/τ_m``) and the loop rate. The ratios were tuned in closed loop on
-HORC250 and LUUKKONEN2011 (tests/test_autopilot_closed_loop.py).
+HORC250 and LUUKKONEN2011 (tests/firmware_emu/autopilot/test_autopilot_closed_loop.py).
 """
 
 from __future__ import annotations

@@ -23,7 +23,8 @@ Rotating the horizontal equations by the known yaw ψ separates them:
 
 The thesis prints φ_des = (a_x cψ − a_y sψ)/g [fix in THESIS-NOTES §4]. It is the correct
 formula evaluated at π/2 − ψ instead of ψ, so it is wrong at every heading (even at ψ = 0 it
-rolls in answer to an x demand); tests/test_control.py shows it failing on the exact plant.
+rolls in answer to an x demand); tests/groundstation/control/test_control.py shows it failing on
+the exact plant.
 Sanity check at ψ = 0: positive pitch tilts thrust toward +x, positive roll tilts it toward −y
 (right-hand rotation about +x_b), hence φ = −a_y/g.
 """

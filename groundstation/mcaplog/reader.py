@@ -74,7 +74,7 @@ def _logged_message(
     """`LoggedMessage(...)` in a third of the time: a frozen dataclass's generated `__init__`
     sets each field through `object.__setattr__` (~2 us for six); this fills the instance's
     `__dict__` at once, giving an equal object (it has no `__post_init__` and no slots:
-    tests/test_mcaplog_speed.py checks)."""
+    tests/groundstation/mcaplog/test_mcaplog_speed.py checks)."""
     m = _new_object(LoggedMessage)
     m.__dict__.update(
         topic=topic,

@@ -1,6 +1,7 @@
 """`McapRecordWriter`: MCAP records written as `mcap.writer.Writer` writes them, faster.
 
-The same calls give the same bytes as the library's writer (tests/test_mcaplog_speed.py,
+The same calls give the same bytes as the library's writer
+(tests/groundstation/mcaplog/test_mcaplog_speed.py,
 across compressions, chunk sizes and flushes), but the per-message work is ~1 µs instead of
 ~4–5 µs: a message is packed with one precomputed `struct`, appended to the chunk buffer, and
 its index entry kept in an `array`. Chunks, message indexes, the summary and the footer use
@@ -60,7 +61,7 @@ class McapRecordWriter:
     the chunk's `bytearray`, the message index kept as an `array('Q')` per channel and packed
     once per chunk, the file statistics folded in per chunk. (mcap 1.6's writer builds a
     `Message` dataclass and makes ~15 Python calls per message: ~4-5 us; this ~0.6-1 us.)
-    tests/test_mcaplog_speed.py checks the byte identity against the library.
+    tests/groundstation/mcaplog/test_mcaplog_speed.py checks the byte identity against the library.
     """
 
     def __init__(

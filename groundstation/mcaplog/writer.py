@@ -5,7 +5,8 @@ refuses) and records written by `McapRecordWriter` (records.py), which writes th
 `mcap.writer.Writer` but does the per-message work in ~1 us instead of ~4-5 us; encoding went
 from ~7-11 us to <1 us a message. `LogWriter(backend="mcap")` keeps the previous path (stdlib
 json and the library's writer) for benchmarks and cross-checks; both give the same records
-and values (tests/test_mcaplog_speed.py). The options weighed (benchmarks/log_io.py): lz4 is
+and values (tests/groundstation/mcaplog/test_mcaplog_speed.py). The options weighed
+(benchmarks/log_io.py): lz4 is
 ~10 % faster to write than zstd but makes ~30 % bigger files, no compression ~7x bigger ones;
 chunk CRCs cost ~0.3 us a message and are kept (skipping them would change the file).
 

@@ -1,7 +1,8 @@
 """Differential harness: the C core (via qlcore) against the Python reference, same inputs.
 
 Parser streams are built with the protocol fuzzers' own generators and corruptions
-(tests/test_protocol_corruption.py: message makers, `corrupt`, the event layout of its `run`),
+(tests/support/corruption.py: message makers, `corrupt`; the event layout of the `run` in
+tests/groundstation/protocol/test_protocol_corruption.py),
 then cut into random chunks with idle gaps; `compare_parsers` feeds one stream to both
 decoders and raises `MismatchError` at the first chunk where the decoded messages, the counters or
 the pending byte counts differ. `run_firmware_scenario` flies a `Scenario` through the twin and

@@ -1,8 +1,9 @@
 """Parser streams for the differential: bytes in chunks with idle gaps.
 
 `fuzz_streams` builds them with the protocol fuzzers' own corruptions and the event layout of
-tests/test_protocol_corruption.py's `run`; `noise_streams` is sync-rich byte soup with intact
-and truncated frames mixed in. Both cut the bytes into random chunks (`_chunked`).
+the `run` in tests/groundstation/protocol/test_protocol_corruption.py (rewritten here);
+`noise_streams` is sync-rich byte soup with intact and truncated frames mixed in. Both cut the
+bytes into random chunks (`_chunked`).
 """
 
 from __future__ import annotations
