@@ -7,6 +7,11 @@
 #   make cycles     run the harness under simavr; fails above CYCLE_BUDGET_PCT of 80,000 cycles
 #   make wdt-test   the simavr watchdog harness (ELF; board/watchdog.o + bench/wdt_test.cpp)
 #   make wdt-sim    run it under simavr (tests/firmware/test_firmware_watchdog.py checks its output)
+#   make hil       the board emulator: build/host/libqlhil.so (hil/*.c on libsimavr)
+#   make hil-test-elf   the flight ELF with a short calibration (build/avr-hil/quadlink_apm.elf;
+#                  the one difference: -DQL_CALIBRATION_DELAY_S=$(HIL_TEST_CAL_S))
+#   make hil-hang-elf   the test ELF plus a hang on demand (build/avr-hil-hang/; -DQL_TEST_HANG,
+#                  the watchdog test's hook; never in the flight ELF)
 #   make clean
 #
 # Toolchain: Debian's gcc-avr, avr-libc, arduino-core-avr (the Arduino core is compiled from
@@ -153,6 +158,45 @@ HOSTFLAGS := -std=c++11 -O2 -fPIC -shared -ffp-contract=off -fvisibility=hidden 
 $(HOSTLIB): $(wildcard core/*.cpp) $(CORE_HDR) | $(HOSTDIR)
 	@$(if $(V),:,echo '  HOSTCXX $@')
 	$(Q)$(HOSTCXX) $(HOSTFLAGS) -Icore $(wildcard core/*.cpp) -o $@
+
+# ---------------------------------------------------------------- board emulator (HIL)
+# firmware_emu/hil/ loads it (and builds it on demand, under the same lock as the host
+# library). Only libsimavr's headers and the board map handed over at run time: never
+# board/apm26_pins.h.
+HOSTCC   ?= gcc
+SIMAVR_INC ?= /usr/include/simavr
+HILLIB   := $(HOSTDIR)/libqlhil.so
+HIL_SRC  := $(wildcard hil/*.c)
+HIL_HDR  := $(wildcard hil/*.h)
+HILFLAGS := -std=gnu11 -O2 -fPIC -shared -fvisibility=hidden -Wall -Wextra -Werror \
+            -Wno-unused-parameter
+HIL_AVRDIR := $(BUILD)/avr-hil
+HIL_TEST_CAL_S ?= 2.0f
+
+.PHONY: hil hil-test-elf
+
+hil: $(HILLIB)
+
+$(HILLIB): $(HIL_SRC) $(HIL_HDR) | $(HOSTDIR)
+	@$(if $(V),:,echo '  HOSTCC  $@')
+	$(Q)$(HOSTCC) $(HILFLAGS) -I$(SIMAVR_INC) $(HIL_SRC) -o $@ -lsimavr -lm
+
+# the flight build with one constant changed (the calibration delay), in its own object dir
+hil-test-elf:
+	$(Q)$(MAKE) --no-print-directory AVRDIR=$(HIL_AVRDIR) \
+	  CXXFLAGS='$(CXXFLAGS) -DQL_CALIBRATION_DELAY_S=$(HIL_TEST_CAL_S)' \
+	  $(HIL_AVRDIR)/quadlink_apm.hex
+
+# the test ELF above plus the hang hook (-DQL_TEST_HANG, quadlink_apm.ino: the radio bytes
+# "QL-TEST-HANG" hang loop() so the watchdog resets it); its own object dir, never the flight's
+HIL_HANG_AVRDIR := $(BUILD)/avr-hil-hang
+
+.PHONY: hil-hang-elf
+
+hil-hang-elf:
+	$(Q)$(MAKE) --no-print-directory AVRDIR=$(HIL_HANG_AVRDIR) \
+	  CXXFLAGS='$(CXXFLAGS) -DQL_CALIBRATION_DELAY_S=$(HIL_TEST_CAL_S) -DQL_TEST_HANG' \
+	  $(HIL_HANG_AVRDIR)/quadlink_apm.hex
 
 # ---------------------------------------------------------------- dirs
 $(AVRDIR) $(AVRDIR)/core $(AVRDIR)/board $(AVRDIR)/arduino $(AVRDIR)/bench $(HOSTDIR):

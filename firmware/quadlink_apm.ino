@@ -38,6 +38,23 @@ static uint32_t t_prev;
 static uint8_t rx[64];
 static uint8_t tx[QL_OUTGOING_MAX > 4 * QL_ACK_FRAME_LEN ? QL_OUTGOING_MAX : 4 * QL_ACK_FRAME_LEN];
 
+#ifdef QL_TEST_HANG
+/* TEST BUILD ONLY (make hil-hang-elf, -DQL_TEST_HANG; never in the flight ELF): the radio
+ * bytes "QL-TEST-HANG" (12, never a v2 frame's run: they only reach the decoder as skipped
+ * bytes) hang loop() for good, with interrupts on, so the watchdog must reset the MCU. */
+static const char kTestHangMagic[] = "QL-TEST-HANG";
+extern "C" void __attribute__((noinline)) ql_test_hang_scan(const uint8_t* b, size_t n) {
+    static uint8_t matched;
+    for (size_t i = 0; i < n; i++) {
+        if (b[i] == (uint8_t)kTestHangMagic[matched]) {
+            if (++matched == sizeof kTestHangMagic - 1) for (;;) { }
+        } else {
+            matched = b[i] == (uint8_t)kTestHangMagic[0];
+        }
+    }
+}
+#endif
+
 void setup() {
     board_init();
     esc_init(kParams.pulse_off_us);
@@ -70,6 +87,9 @@ void loop() {
     }
 
     size_t n = uart_read(rx, sizeof rx); /* also with none: the idle-line flush needs the call */
+#ifdef QL_TEST_HANG
+    ql_test_hang_scan(rx, n);
+#endif
     uart_write(tx, ql_fw_receive(&fw, t, rx, n, tx, sizeof tx));
     bool send = ql_fw_outgoing_capture(&fw, t); /* the twin's point: before the step */
 

@@ -3,6 +3,12 @@
 #define QL_PARAMS_GEN_H
 
 #define QL_HORC250_N_ROTORS 4
+/* The calibration delay [s]. Overridden only for the emulator's test ELF
+ * (make -C firmware hil-test-elf: -DQL_CALIBRATION_DELAY_S=...); the flight ELF uses
+ * this value. */
+#ifndef QL_CALIBRATION_DELAY_S
+#define QL_CALIBRATION_DELAY_S 40.0f
+#endif
 /* Initializer of a QlParams (core/params.h), fields in declaration order. */
 #define QL_PARAMS_HORC250 { \
     /* mixer */ {{0.0f, 1.0f, 1.0f}, {1.0f, 0.0f, -1.0f}, {0.0f, -1.0f, 1.0f}, {-1.0f, 0.0f, -1.0f}}, \
@@ -22,7 +28,7 @@
     /* arm_thrust_max_us */ 1150.0f, \
     /* setpoint_thrust_min_us */ 1000.0f, \
     /* setpoint_thrust_max_us */ 2000.0f, \
-    /* calibration_delay_s */ 40.0f, \
+    /* calibration_delay_s */ QL_CALIBRATION_DELAY_S, \
     /* calibration_window_s */ 1.0f, \
     /* failsafe_descend_after_s */ 0.5f, \
     /* failsafe_off_after_s */ 2.0f, \

@@ -119,7 +119,10 @@ def _v3(v: tuple[float, ...]) -> str:
     return "{" + ", ".join(_f(x) for x in v) + "}"
 
 
-def params_initializer(p: AutopilotParams) -> str:
+def params_initializer(p: AutopilotParams, delay_macro: str | None = None) -> str:
+    """The initializer; with ``delay_macro``, calibration_delay_s is that macro's name (a
+    build-time override, defaulting to the value: see params_header)."""
+    delay = delay_macro or _f(p.calibration_delay_s)
     rows = ", ".join(_v3(r) for r in p.mixer)
     fields = [
         f"/* mixer */ {{{rows}}}",
@@ -139,7 +142,7 @@ def params_initializer(p: AutopilotParams) -> str:
         f"/* arm_thrust_max_us */ {_f(p.arm_thrust_max_us)}",
         f"/* setpoint_thrust_min_us */ {_f(p.setpoint_thrust_min_us)}",
         f"/* setpoint_thrust_max_us */ {_f(p.setpoint_thrust_max_us)}",
-        f"/* calibration_delay_s */ {_f(p.calibration_delay_s)}",
+        f"/* calibration_delay_s */ {delay}",
         f"/* calibration_window_s */ {_f(p.calibration_window_s)}",
         f"/* failsafe_descend_after_s */ {_f(p.failsafe_descend_after_s)}",
         f"/* failsafe_off_after_s */ {_f(p.failsafe_off_after_s)}",
@@ -154,8 +157,16 @@ def params_header() -> str:
         _BANNER.format(src="autopilot_params_for(HORC250)")
         + "#ifndef QL_PARAMS_GEN_H\n#define QL_PARAMS_GEN_H\n\n"
         + f"#define QL_HORC250_N_ROTORS {p.n_rotors}\n"
+        + "/* The calibration delay [s]. Overridden only for the emulator's test ELF\n"
+        + " * (make -C firmware hil-test-elf: -DQL_CALIBRATION_DELAY_S=...); the flight ELF uses\n"
+        + " * this value. */\n"
+        + "#ifndef QL_CALIBRATION_DELAY_S\n"
+        + f"#define QL_CALIBRATION_DELAY_S {_f(p.calibration_delay_s)}\n"
+        + "#endif\n"
         + "/* Initializer of a QlParams (core/params.h), fields in declaration order. */\n"
-        + f"#define QL_PARAMS_HORC250 {params_initializer(p)}\n\n#endif\n"
+        + "#define QL_PARAMS_HORC250 "
+        + params_initializer(p, "QL_CALIBRATION_DELAY_S")
+        + "\n\n#endif\n"
     )
 
 

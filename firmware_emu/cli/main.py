@@ -4,6 +4,8 @@ firmware-emu list
 firmware-emu sim SCENARIO [--seed N] [--duration S] [--out logs/NAME.mcap]
                           [--csv FILE] [--plot FILE.png] [--calibration-s S] [--quiet]
                           [--kp X[,Y,Z]] [--kd X[,Y,Z]] [--hl-rate HZ] [--fw FIELD=VALUE ...]
+                          [--firmware ELF]   (the flight ELF under simavr instead of the twin)
+firmware-emu serve [--vehicles N] [--firmware ELF] ...
 firmware-emu compare A.mcap B.mcap [C.mcap ...]   (first = baseline)
 """
 
@@ -49,6 +51,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         couple=args.couple,
         scheduling=args.scheduling,
         reset_cause=args.reset_cause,
+        firmware=Path(args.firmware) if args.firmware else None,
     )
     return serve(opts)
 
@@ -92,6 +95,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="autopilot calibration delay after boot (default 40 s, as the thesis)",
     )
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument(
+        "--firmware",
+        default=None,
+        metavar="ELF",
+        help="fly every vehicle with this AVR ELF (make firmware: firmware/build/avr/"
+        "quadlink_apm.elf) under simavr instead of the firmware twin; simulated time is AVR "
+        "cycles at 16 MHz. The ELF calibrates as it was built (--calibration-s then only says "
+        "how long, for the arming deadline); --fw does not apply",
+    )
     g = s.add_argument_group(
         "gains and parameters",
         "Any of these adds a tag to the default file names (logs/SCENARIO-seedN-kp1-hl10…) "
@@ -211,6 +223,14 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["power_on", "external", "brown_out", "watchdog"],
         help="the vehicles boot as after this reset (their telemetry reports it; e.g. watchdog: "
         "a firmware hang, brown-out: battery sag)",
+    )
+    v.add_argument(
+        "--firmware",
+        default=None,
+        metavar="ELF",
+        help="fly every vehicle with this AVR ELF under simavr (one simulated chip per "
+        "vehicle, in real time) instead of the firmware twin; protocol v2; the ELF's own "
+        "calibration and reset causes",
     )
     v.set_defaults(func=_cmd_serve)
     d = sub.add_parser(

@@ -10,6 +10,10 @@ MCAP log; it decides nothing. Each 5 ms tick:
 
 Motion capture (ATT_POS_MOCAP) goes out at 100 Hz to a loopback UDP port. SIGINT/SIGTERM stop
 the loop; the log is closed and the symlinks removed on the way out.
+
+``--firmware ELF`` flies every vehicle with the flight ELF under simavr instead of the twin
+(firmware_emu.hil.vehicle: one simulated chip per vehicle, each on its own thread, the port's
+bytes into its radio UART); the ELF is checked before any port or log exists.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import signal
 import socket
 import sys
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,7 +41,7 @@ from firmware_emu.scenarios import get_scenario
 from firmware_emu.serve.log import ServeLog
 from firmware_emu.serve.ports import Port, StopFlag, loop_report
 from firmware_emu.sim.coupling import world_coupling
-from firmware_emu.sim.world import World, WorldConfig
+from firmware_emu.sim.world import Onboard, OnboardFactory, VehicleComms, World, WorldConfig
 from groundstation.mocap.mavlink import MocapEncoder
 from groundstation.protocol.messages import ResetCause
 from groundstation.runtime.loop import EMULATOR_RT_PRIORITY, apply_scheduling
@@ -68,6 +73,7 @@ class ServeOptions:
     # what reset every vehicle's MCU before this boot, as its telemetry reports it:
     # "power_on" | "external" | "brown_out" | "watchdog" (emulates a reboot after a hang)
     reset_cause: str = "power_on"
+    firmware: Path | None = None  # fly this AVR ELF under simavr instead of the firmware twin
 
 
 def coupling_for(opts: ServeOptions, names: list[str]) -> tuple[CouplingConfig | None, bool]:
@@ -92,6 +98,22 @@ def serve(opts: ServeOptions) -> int:
     except ValueError as e:
         print(f"firmware-emu: {e}", file=sys.stderr)
         return 2
+    onboard: OnboardFactory | None = None
+    if opts.firmware is not None:
+        from firmware_emu.hil.errors import HilError
+        from firmware_emu.hil.vehicle import check_elf, chip_onboard
+
+        try:
+            check_elf(opts.firmware)
+            if opts.protocol != "v2" or opts.reset_cause != "power_on":
+                raise HilError(
+                    "--firmware flies the ELF as built: protocol v2, and its reset cause is "
+                    "its own (the chip reports it)"
+                )
+        except HilError as e:
+            print(f"firmware-emu: {e}", file=sys.stderr)
+            return 2
+        onboard = chip_onboard(opts.firmware, threaded=True)
     rng = np.random.default_rng(opts.seed)
     spec = get_scenario(opts.scenario) if opts.scenario else None
     setups = (
@@ -119,16 +141,16 @@ def serve(opts: ServeOptions) -> int:
     except KeyError:
         print(f"firmware-emu: unknown reset cause {opts.reset_cause!r}", file=sys.stderr)
         return 2
-    fws: dict[str, Firmware] = {}
+    fws: dict[str, VehicleComms] = {}
     ports: dict[str, Port] = {}
     up: dict[str, LinkModel] = {}
     down: dict[str, LinkModel] = {}
     mocap: dict[str, MocapEncoder] = {}
     for i, (name, params, start, yaw) in enumerate(setups):
         ap = autopilot_params_for(params, calibration_delay_s=opts.calibration_s)
-        v = world.add_vehicle(name, params, start, yaw, imu, ap)
+        v = world.add_vehicle(name, params, start, yaw, imu, ap, onboard=onboard)
         fw_cfg = FirmwareConfig(protocol=opts.protocol, baud=opts.baud, reset_cause=cause)
-        fws[name] = Firmware(v.autopilot, fw_cfg)
+        fws[name] = v.onboard.comms(fw_cfg)
         up[name] = LinkModel(link_params, rng.spawn(1)[0])
         down[name] = LinkModel(link_params, rng.spawn(1)[0])
         dev = opts.devices[i] if opts.devices else None
@@ -137,7 +159,10 @@ def serve(opts: ServeOptions) -> int:
     log_path = opts.log or Path("logs") / time.strftime("emu-%Y%m%d-%H%M%S.mcap")
     log = ServeLog(log_path, metadata={"source": "firmware-emu serve", "protocol": opts.protocol,
                                      "link": opts.link, "seed": str(opts.seed),
-                                     "scheduling": scheduling})  # fmt: skip
+                                     "scheduling": scheduling,
+                                     "firmware": str(opts.firmware or "twin")})  # fmt: skip
+    # fw/config + fw/trace make a log re-playable through the twin, which a chip's is not
+    log.record_fw_trace = opts.firmware is None
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     mocap_addr = (opts.mocap_host, opts.mocap_port)
     for name, p in ports.items():
@@ -151,7 +176,8 @@ def serve(opts: ServeOptions) -> int:
         wake_on = "on" if wake else "off"
         print(f"coupling {coupling.upper} above {coupling.lower} (magnets, wake {wake_on})")
     for name, fw in fws.items():
-        log.fw_setup(0.0, name, fw)
+        if isinstance(fw, Firmware):  # the twin's setup, for replay
+            log.fw_setup(0.0, name, fw)
     boundary: dict[str, tuple[bytes, bytes]] = {}  # this tick's firmware rx/reply (fw/trace)
     print("ready", flush=True)
     _warm_up(setups[0][1])
@@ -207,7 +233,7 @@ def serve(opts: ServeOptions) -> int:
                     log.vehicle_sample(world.t, name, v)
             if k % 20 == 0:
                 for name, v in world.vehicles.items():
-                    log.autopilot_status(world.t, name, v.autopilot.status(world.t))
+                    log.autopilot_status(world.t, name, v.onboard.status(world.t))
             if k % 200 == 0:
                 for name, fw in fws.items():
                     log.link_stats(world.t, name, fw.counters, up[name].stats,
@@ -240,8 +266,14 @@ def serve(opts: ServeOptions) -> int:
             log.event(world.t, msg)
             print(msg, flush=True)
         log.close()
+        _close_onboards(v.onboard for v in world.vehicles.values())
         print(f"stopped at t = {world.t:.2f} s; log {log_path}", flush=True)
     return 0
+
+
+def _close_onboards(onboards: Iterable[Onboard]) -> None:
+    for ob in onboards:
+        ob.close()
 
 
 def _warm_up(params: VehicleParams) -> None:

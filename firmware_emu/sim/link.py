@@ -3,6 +3,9 @@
     Station message ─► ground encoder ─► uplink LinkModel ─► Firmware.receive (twin's parser)
     Firmware acks + telemetry ─► downlink LinkModel ─► ground decoder ─► acks, telemetry
 
+The vehicle end is its onboard's byte side (`world.Onboard.comms`): the twin's `Firmware`, or
+the flight ELF's radio UART (firmware_emu.hil.vehicle).
+
 So lockstep results include quantisation (0.01° / 0.1 µs in v2, whole degrees in v1),
 framing, baud pacing, latency, loss and bit errors. Pure: time is an argument.
 """
@@ -18,6 +21,7 @@ from firmware_emu.autopilot.autopilot import Autopilot
 from firmware_emu.autopilot.comms import Firmware, FirmwareConfig
 from firmware_emu.link.model import LinkModel
 from firmware_emu.link.setup import LinkSetup
+from firmware_emu.sim.world import Onboard, VehicleComms
 from groundstation.protocol.codecs import codec_for
 from groundstation.protocol.messages import Command, CommandAck, Setpoint, Telemetry
 
@@ -32,16 +36,21 @@ class LinkCounters:
 
 
 class LockstepLink:
-    """Ground side, radio both ways and the firmware twin's comms for one vehicle."""
+    """Ground side, radio both ways and the vehicle's comms (its onboard's) for one vehicle."""
 
-    def __init__(self, autopilot: Autopilot, setup: LinkSetup, rng: np.random.Generator) -> None:
+    def __init__(
+        self, onboard: Onboard | Autopilot, setup: LinkSetup, rng: np.random.Generator
+    ) -> None:
+        """``onboard``: what flies the vehicle (its `comms`), or a bare twin `Autopilot`."""
         self.setup = setup
         params = setup.link_params()
         up_rng, down_rng = rng.spawn(2)
         self.uplink = LinkModel(params, up_rng)
         self.downlink = LinkModel(params, down_rng)
-        self.firmware = Firmware(autopilot, FirmwareConfig(protocol=setup.protocol,
-                                                           baud=params.baud))  # fmt: skip
+        fw_cfg = FirmwareConfig(protocol=setup.protocol, baud=params.baud)
+        self.firmware: VehicleComms = (
+            Firmware(onboard, fw_cfg) if isinstance(onboard, Autopilot) else onboard.comms(fw_cfg)
+        )
         codec = codec_for(setup.protocol, "ground")
         self.encoder = codec.encoder
         self.decoder = codec.decoder
@@ -57,6 +66,8 @@ class LockstepLink:
         if isinstance(msg, Command) and self.setup.protocol == "v1":
             # v1 has no command message (the thesis armed with the vehicle's own switch):
             # the command is applied out of band, as an operator at the vehicle would.
+            if not isinstance(self.firmware, Firmware):
+                raise TypeError("protocol v1 commands need the firmware twin")
             self._local_acks.append(self.firmware.autopilot.handle_command(t, msg))
             self.counters.commands_sent += 1
             return

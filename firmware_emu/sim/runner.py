@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from firmware_emu.autopilot.comms import Firmware
 from firmware_emu.autopilot.types import AutopilotMode
 from firmware_emu.physics.dynamics import PSI
 from firmware_emu.physics.vehicles import VehicleParams
@@ -27,7 +28,7 @@ from firmware_emu.sim.coupling import coupling_plan, station_config, world_coupl
 from firmware_emu.sim.link import LockstepLink
 from firmware_emu.sim.log import SimLog
 from firmware_emu.sim.overrides import autopilot_params_with
-from firmware_emu.sim.world import World, WorldConfig
+from firmware_emu.sim.world import OnboardFactory, World, WorldConfig
 from groundstation.control.highlevel import HLParams
 from groundstation.control.limits import Limits
 from groundstation.control.pd import PDGains
@@ -83,8 +84,28 @@ def run_scenario(
     config: SimConfig | None = None,
     log: SimLog | None = None,
     progress: Callable[[float, float], None] | None = None,
+    onboard: OnboardFactory | None = None,
 ) -> SimRun:
-    """Fly a scenario in lockstep and evaluate it. ``log`` receives every record."""
+    """Fly a scenario in lockstep and evaluate it. ``log`` receives every record. ``onboard``
+    builds what flies each vehicle (default the firmware twin; `hil.vehicle.chip_onboard` for
+    the flight ELF under simavr); the run closes what it built."""
+    worlds: list[World] = []
+    try:
+        return _fly(spec, config, log, progress, onboard, worlds)
+    finally:
+        for w in worlds:
+            for v in w.vehicles.values():
+                v.onboard.close()
+
+
+def _fly(
+    spec: ScenarioSpec,
+    config: SimConfig | None,
+    log: SimLog | None,
+    progress: Callable[[float, float], None] | None,
+    onboard: OnboardFactory | None,
+    worlds: list[World],
+) -> SimRun:
     cfg = config or SimConfig()
     rng = np.random.default_rng(cfg.seed)
     flight_s = cfg.flight_s if cfg.flight_s is not None else spec.flight_s
@@ -94,6 +115,7 @@ def run_scenario(
         rng,
         coupling=None if cs is None else world_coupling(cs),
     )
+    worlds.append(world)
     stations: dict[str, VehicleStation] = {}
     links: dict[str, LockstepLink] = {}
     rec = Recording()
@@ -103,19 +125,22 @@ def run_scenario(
         )
         overrides.update(cfg.fw_overrides)  # --fw wins over the scenario's calibration delay
         ap_params = autopilot_params_with(vs.params, overrides)
-        v = world.add_vehicle(vs.name, vs.params, vs.start, vs.yaw, spec.imu, ap_params)
+        v = world.add_vehicle(
+            vs.name, vs.params, vs.start, vs.yaw, spec.imu, ap_params, onboard=onboard
+        )
         st_cfg = None
         if cs is not None and vs.name in (cs.upper, cs.lower):
             st_cfg = station_config(cs, v.params)
         stations[vs.name] = VehicleStation(
             vs.name, hl_params_for(v.params, vs.gains or spec.gains), st_cfg
         )
-        links[vs.name] = LockstepLink(v.autopilot, spec.link, rng.spawn(1)[0])
+        links[vs.name] = LockstepLink(v.onboard, spec.link, rng.spawn(1)[0])
         rec.vehicles[vs.name] = VehicleRecord()
     gs = Fleet(stations)
     if log is not None:  # how each firmware twin was built (fw/config, for replay)
         for name, link in links.items():
-            log.fw_setup(0.0, name, link.firmware)
+            if isinstance(link.firmware, Firmware):
+                log.fw_setup(0.0, name, link.firmware)
     plan = None
     if cs is not None:
         bare = {vs.name: vs.params for vs in spec.vehicles}
@@ -124,7 +149,7 @@ def run_scenario(
     hl_every = max(1, round(cfg.ll_rate_hz / spec.hl_rate_hz))
     log_every = max(1, round(cfg.ll_rate_hz / cfg.log_rate_hz))
     status_every = max(1, round(cfg.ll_rate_hz / cfg.status_rate_hz))
-    cal_delay = max(v.autopilot.params.calibration_delay_s for v in world.vehicles.values())
+    cal_delay = max(v.onboard.calibration_delay_s for v in world.vehicles.values())
     waypoints = sorted(spec.waypoints, key=lambda w: w.t)
     wp_next = 0
     arm_sent: set[str] = set()
@@ -196,7 +221,7 @@ def run_scenario(
         # -- preflight: arm each vehicle once its calibration is done -------------------
         if t_flight is None:
             for name, v in world.vehicles.items():
-                if name not in arm_sent and v.autopilot.status(t).mode is AutopilotMode.DISARMED:
+                if name not in arm_sent and v.onboard.status(t).mode is AutopilotMode.DISARMED:
                     arm_sent.add(name)
                     event(t, f"{name}: calibration done, arming")
                     links[name].send(t, Command(CommandKind.ARM))
@@ -236,7 +261,7 @@ def run_scenario(
                     log.vehicle_sample(tt, name, v)
         if log is not None and k % status_every == 0:
             for name, v in world.vehicles.items():
-                log.autopilot_status(world.t, name, v.autopilot.status(world.t))
+                log.autopilot_status(world.t, name, v.onboard.status(world.t))
         if progress is not None and k % round(cfg.ll_rate_hz) == 0:
             progress(world.t, expected_total)
     for name, v in world.vehicles.items():

@@ -12,16 +12,28 @@ bounces. After coupling each vehicle's `SimVehicle.state` is its view of the cou
 motion; both autopilots keep running, the coupled plant takes their pulses in rotor-owner order
 (an active lower) or the upper's only (a passive lower, motors off). Wake (`WorldConfig.wake`):
 the lower of any two vehicles loses thrust in the upper's slipstream, before and after coupling.
+
+What flies a vehicle is its `Onboard` (the seam between the world and a flight computer): by
+default `TwinOnboard`, the IMU model and the firmware twin; `add_vehicle(onboard=...)` takes a
+factory for another one (firmware_emu.hil.vehicle.ChipAutopilot: the flight ELF under simavr).
+Each LL period the world hands every onboard the truth and the inertial acceleration over the
+last period (`SimVehicle.accel`, a finite difference of the velocity: on the ground it is 0, so
+an accelerometer reads 1 g) in `ll_begin`, then collects the pulses in `ll_end`: an onboard may
+run between the two (the chips of two vehicles run on their own threads).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
 from firmware_emu.autopilot.autopilot import Autopilot
+from firmware_emu.autopilot.comms import Firmware, FirmwareConfig
 from firmware_emu.autopilot.params import AutopilotParams, autopilot_params_for
+from firmware_emu.autopilot.types import AutopilotStatus
 from firmware_emu.coupling.body import with_assembly
 from firmware_emu.coupling.mechanics import (
     ZERO_WRENCH,
@@ -40,6 +52,94 @@ from firmware_emu.coupling.mechanics import (
 from firmware_emu.physics.dynamics import N_RIGID, PSI, Plant
 from firmware_emu.physics.imu import Imu, ImuParams, ImuSample
 from firmware_emu.physics.vehicles import VehicleParams
+from groundstation.protocol.counters import ParserCounters
+
+
+class VehicleComms(Protocol):
+    """The byte side of a flight computer, as `LockstepLink` and the serve loop use it
+    (`Firmware` for the twin)."""
+
+    def receive(self, t: float, data: bytes) -> bytes:
+        """Bytes from the radio at ``t`` (every tick, also none); returns immediate replies."""
+        ...
+
+    def outgoing(self, t: float) -> bytes:
+        """What the vehicle transmits at ``t`` (telemetry, heartbeats, replies)."""
+        ...
+
+    @property
+    def counters(self) -> ParserCounters: ...
+
+
+class Onboard(Protocol):
+    """What flies one vehicle: sensors in, ESC pulses out, bytes both ways, a status."""
+
+    t_boot: float
+    last_imu: ImuSample | None  # the last IMU sample in the twin's frame (logs)
+
+    @property
+    def calibration_delay_s(self) -> float:
+        """How long after boot it calibrates (the runner's arming deadline counts from it)."""
+        ...
+
+    def ll_begin(self, t: float, dt: float, state: np.ndarray, accel: np.ndarray) -> None:
+        """Start the LL period [t, t + dt): the truth ``state`` and the inertial acceleration
+        ``accel`` [m/s²] at ``t``."""
+        ...
+
+    def ll_end(self) -> Sequence[float]:
+        """The ESC pulses [µs] for the period begun last."""
+        ...
+
+    def status(self, t: float) -> AutopilotStatus: ...
+
+    def comms(self, config: FirmwareConfig) -> VehicleComms:
+        """Its byte side for a link of ``config`` (protocol, baud, reset cause)."""
+        ...
+
+    def close(self) -> None:
+        """Release what it holds (a simulated chip, its thread); idempotent."""
+        ...
+
+
+class TwinOnboard:
+    """The firmware twin: the IMU model's sample → `Autopilot.step`, at the period's start."""
+
+    def __init__(self, imu: Imu, autopilot: Autopilot) -> None:
+        self.imu = imu
+        self.autopilot = autopilot
+        self.t_boot = autopilot.t_boot
+        self.last_imu: ImuSample | None = None
+        self._pulses: Sequence[float] = ()
+
+    @property
+    def calibration_delay_s(self) -> float:
+        return self.autopilot.params.calibration_delay_s
+
+    def ll_begin(self, t: float, dt: float, state: np.ndarray, accel: np.ndarray) -> None:
+        sample = self.imu.sample(t, state)
+        self.last_imu = sample
+        self._pulses = self.autopilot.step(t, sample)
+
+    def ll_end(self) -> Sequence[float]:
+        return self._pulses
+
+    def status(self, t: float) -> AutopilotStatus:
+        return self.autopilot.status(t)
+
+    def comms(self, config: FirmwareConfig) -> Firmware:
+        return Firmware(self.autopilot, config)
+
+    def close(self) -> None:
+        pass
+
+
+# (name, its IMU model, its autopilot parameters, boot time) → what flies it
+OnboardFactory = Callable[[str, Imu, AutopilotParams, float], Onboard]
+
+
+def twin_onboard(name: str, imu: Imu, params: AutopilotParams, t_boot: float) -> TwinOnboard:
+    return TwinOnboard(imu, Autopilot(params, t_boot=t_boot))
 
 
 @dataclass(frozen=True)
@@ -61,19 +161,35 @@ class WorldConfig:
 
 @dataclass
 class SimVehicle:
-    """One vehicle: its truth (plant), its sensor and its firmware twin."""
+    """One vehicle: its truth (plant) and what flies it (its `Onboard`: sensor and firmware)."""
 
     name: str
     params: VehicleParams  # what flies (with the coupling assembly if it has one)
     plant: Plant  # its own plant; frozen once coupled
-    imu: Imu
-    autopilot: Autopilot
+    onboard: Onboard
     pulses_us: tuple[float, ...]
     last_imu: ImuSample | None = None
+    # inertial acceleration over the last LL period [m/s², z up]; 0 at rest on the ground
+    accel: np.ndarray = field(default_factory=lambda: np.zeros(3))
     # external force on the body during [t0, t1) [N], inertial frame
     pushes: list[tuple[float, float, np.ndarray]] = field(default_factory=list)
     bare_params: VehicleParams | None = None  # without the assembly (for couple_bodies)
     coupled: CoupledPair | None = None
+    _vel_prev: np.ndarray = field(default_factory=lambda: np.zeros(3), repr=False)
+
+    @property
+    def autopilot(self) -> Autopilot:
+        """The firmware twin flying it (`TwinOnboard` only)."""
+        if not isinstance(self.onboard, TwinOnboard):
+            raise TypeError(f"{self.name} is not flown by the firmware twin")
+        return self.onboard.autopilot
+
+    @property
+    def imu(self) -> Imu:
+        """Its IMU model (`TwinOnboard` only)."""
+        if not isinstance(self.onboard, TwinOnboard):
+            raise TypeError(f"{self.name} is not flown by the firmware twin")
+        return self.onboard.imu
 
     @property
     def state(self) -> np.ndarray:
@@ -135,8 +251,10 @@ class World:
         yaw: float = 0.0,
         imu_params: ImuParams | None = None,
         autopilot_params: AutopilotParams | None = None,
+        onboard: OnboardFactory | None = None,
     ) -> SimVehicle:
-        """Place a vehicle at rest (motors stopped); its IMU and autopilot boot now."""
+        """Place a vehicle at rest (motors stopped); its IMU and autopilot boot now.
+        ``onboard``: what flies it (default the twin, `twin_onboard`)."""
         if name in self.vehicles:
             raise ValueError(f"vehicle {name!r} already exists")
         fly = self.flight_params(name, params)
@@ -146,9 +264,10 @@ class World:
         plant = Plant(fly, y0, dt=self.config.plant_dt, ground_z=self.config.ground_z)
         plant.t = self.t
         imu = Imu(imu_params or ImuParams(), self.rng, t_boot=self.t)
-        ap = Autopilot(autopilot_params or autopilot_params_for(params), t_boot=self.t)
-        off = ap.params.pulse_off_us
-        v = SimVehicle(name, fly, plant, imu, ap, tuple([off] * fly.n_rotors), bare_params=params)
+        ap_params = autopilot_params or autopilot_params_for(params)
+        ob = (onboard or twin_onboard)(name, imu, ap_params, self.t)
+        off = ap_params.pulse_off_us
+        v = SimVehicle(name, fly, plant, ob, tuple([off] * fly.n_rotors), bare_params=params)
         self.vehicles[name] = v
         c = self.coupling
         if (
@@ -177,9 +296,10 @@ class World:
         dt = self.config.ll_dt
         t = self.t
         for v in self.vehicles.values():
-            sample = v.imu.sample(t, v.state)
-            v.last_imu = sample
-            v.pulses_us = v.autopilot.step(t, sample)
+            v.onboard.ll_begin(t, dt, v.state, v.accel)
+        for v in self.vehicles.values():
+            v.pulses_us = tuple(v.onboard.ll_end())
+            v.last_imu = v.onboard.last_imu
         if self.config.wake and self._k % self._wake_every == 0:
             self._update_wake()
         pair_names = self._magnet_pair()
@@ -191,6 +311,10 @@ class World:
             self._step_coupled(t, dt)
         elif pair_names:
             self._step_magnet_pair(t)
+        for v in self.vehicles.values():  # the acceleration the next period's sensors feel
+            vel = v.state[3:6]
+            v.accel = (vel - v._vel_prev) / dt
+            v._vel_prev = vel.copy()
         self.t = t + dt
         self._k += 1
 

@@ -60,6 +60,7 @@ class EmulatorOptions:
     seed: int = 0
     realtime: bool = True  # SCHED_FIFO if permitted (else normal scheduling)
     couple: str | None = None  # "UPPER:LOWER": these two carry the coupling assembly
+    firmware: Path | None = None  # fly this AVR ELF under simavr (serve --firmware)
     extra: list[str] = field(default_factory=list)
 
 
@@ -127,6 +128,8 @@ class Emulator:
             cmd += ["--log", str(log)]
         if o.couple is not None:
             cmd += ["--couple", o.couple]
+        if o.firmware is not None:
+            cmd += ["--firmware", str(o.firmware)]
         return cmd + list(o.extra)
 
     def start(self, timeout: float = 30.0) -> None:
