@@ -17,8 +17,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from groundstation.mcaplog.payloads import log_time_ns
-
 DEFAULT_LOG_DIR = Path("logs")
 
 
@@ -92,6 +90,8 @@ def _override_tag(args: argparse.Namespace) -> str:
     if args.fw:
         text = json.dumps(_fw_overrides(args), sort_keys=True)
         parts.append("fw" + hashlib.sha1(text.encode()).hexdigest()[:6])
+    if getattr(args, "firmware", None):
+        parts.append("elf")
     return "-".join(parts)
 
 
@@ -121,6 +121,7 @@ def _sim_open_loop(args: argparse.Namespace, out: Path, csv_path: Path, png: Pat
     from firmware_emu.sim.outputs import write_states_csv
     from groundstation.figures.plots import PositionSeries, plot_positions
     from groundstation.mcaplog import payloads
+    from groundstation.mcaplog.payloads import log_time_ns
     from groundstation.mcaplog.topics import VehicleTopics
 
     run = run_luukkonen(duration_s=args.duration or 2.0, seed=args.seed)
@@ -155,10 +156,14 @@ def _sim_setup(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
 
     tuned = args.kp is not None or args.kd is not None or args.hl_rate is not None or args.fw
     if args.scenario == "luukkonen2011":
+        if getattr(args, "firmware", None):
+            raise _RefusedError("luukkonen2011 is open loop: no autopilot to put an ELF in")
         if tuned:
             raise _RefusedError("luukkonen2011 is open loop: no gains, no HL loop, no autopilot")
         return None, {}
     fw = _fw_overrides(args)
+    if getattr(args, "firmware", None):
+        _check_firmware(args, fw)
     spec = get_scenario(args.scenario)
     if args.calibration_s is not None:
         spec = dataclasses.replace(spec, calibration_s=args.calibration_s)
@@ -170,6 +175,31 @@ def _sim_setup(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
     except SimSetupError as e:
         raise _RefusedError(str(e)) from None
     return spec, fw
+
+
+def _check_firmware(args: argparse.Namespace, fw: dict[str, Any]) -> None:
+    """``--firmware ELF``: refuse what the chip cannot run, and what cannot change an ELF."""
+    from firmware_emu.hil.errors import HilError
+    from firmware_emu.hil.vehicle import check_elf
+
+    if fw:
+        raise _RefusedError("--fw changes the firmware twin's parameters; an ELF flies as built")
+    try:
+        check_elf(Path(args.firmware))
+    except HilError as e:
+        raise _RefusedError(str(e)) from None
+
+
+def _onboard(args: argparse.Namespace, spec: Any) -> Any:
+    """What flies the vehicles: None (the twin) or one chip per vehicle running the ELF."""
+    if not getattr(args, "firmware", None):
+        return None
+    from firmware_emu.hil.vehicle import DEFAULT_CALIBRATION_S, chip_onboard
+
+    cal = args.calibration_s if args.calibration_s is not None else DEFAULT_CALIBRATION_S
+    return chip_onboard(
+        Path(args.firmware), threaded=len(spec.vehicles) > 1, calibration_delay_s=cal
+    )
 
 
 def _run_metadata(spec: Any, seed: int, fw: dict[str, Any], tag: str) -> dict[str, str]:
@@ -223,7 +253,11 @@ def _sim_closed_loop(
     described = _describe_run(args, spec, fw)
     for line in described:
         print(line)
-    log = SimLog(out, metadata=_run_metadata(spec, args.seed, fw, _override_tag(args)))
+    meta = _run_metadata(spec, args.seed, fw, _override_tag(args))
+    elf = getattr(args, "firmware", None)
+    meta["firmware"] = str(elf) if elf else "twin"
+    # fw/config + fw/trace make a log re-playable through the twin, which a chip's is not
+    log = SimLog(out, metadata=meta, fw_trace=not elf)
     bar = None
     progress = None
     if not args.quiet:
@@ -238,7 +272,7 @@ def _sim_closed_loop(
 
     t0 = time.perf_counter()
     try:
-        run = run_scenario(spec, cfg, log=log, progress=progress)
+        run = run_scenario(spec, cfg, log=log, progress=progress, onboard=_onboard(args, spec))
     finally:
         log.close()
         if bar is not None:
@@ -247,12 +281,12 @@ def _sim_closed_loop(
     wall = time.perf_counter() - t0
     write_states_csv(csv_path, recording_series(run.recording))
     plot_recording(run.recording, png, f"{spec.name} (seed {args.seed})")
-    print(run.result.report())
+    print(run.result.report(spec.expect))
     if _override_tag(args):
         print("\n".join(f"  {line}" for line in described))
     speed = run.sim_seconds / wall
     print(f"simulated {run.sim_seconds:.1f} s in {wall:.2f} s ({speed:.0f}x real time)")
-    return run.result.passed
+    return bool(spec.expect.reproduced(run.result))  # exit 0: the expected outcome was seen
 
 
 def read_run(path: Path) -> Any:

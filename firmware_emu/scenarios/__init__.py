@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from firmware_emu.scenarios.base import ScenarioResult, ScenarioSpec
+from firmware_emu.scenarios.base import Expectation, Outcome, ScenarioResult, ScenarioSpec
 from firmware_emu.scenarios.coupling import intercept, intercept_maneuver, static_coupling
 from firmware_emu.scenarios.flights import (
     broadcast_latency,
@@ -39,4 +39,12 @@ def get_scenario(name: str) -> ScenarioSpec:
         raise KeyError(f"unknown scenario {name!r}; known: {', '.join(scenario_names())}") from None
 
 
-__all__ = ["SCENARIOS", "ScenarioResult", "ScenarioSpec", "get_scenario", "scenario_names"]
+__all__ = [
+    "SCENARIOS",
+    "Expectation",
+    "Outcome",
+    "ScenarioResult",
+    "ScenarioSpec",
+    "get_scenario",
+    "scenario_names",
+]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -121,12 +122,58 @@ class ScenarioResult:
     criteria: tuple[Criterion, ...]
     metrics: dict[str, float]
 
-    def report(self) -> str:
-        lines = [f"scenario {self.name} (seed {self.seed}): {'PASS' if self.passed else 'FAIL'}"]
+    def report(self, expect: Expectation | None = None) -> str:
+        """The criteria and metrics; with `expect`, the header says whether the run reproduced
+        the expected outcome (a scenario that exists to show an instability "fails" its
+        criteria when it reproduces it)."""
+        verdict = "PASS" if self.passed else "FAIL"
+        if expect is not None and expect.outcome is not Outcome.HOLDS:
+            verdict = expect.verdict(self)
+        lines = [f"scenario {self.name} (seed {self.seed}): {verdict}"]
         lines += [f"  {c.describe()}" for c in self.criteria]
         extra = {k: v for k, v in self.metrics.items() if k not in {c.name for c in self.criteria}}
         lines += [f"  {k} = {v:.4g}" for k, v in sorted(extra.items())]
         return "\n".join(lines)
+
+
+class Outcome(enum.Enum):
+    """What a scenario is expected to show."""
+
+    HOLDS = "holds"  # the flight meets its criteria (the default)
+    DIVERGES = "diverges"  # the flight goes unstable: its stability criteria fail
+
+
+@dataclass(frozen=True)
+class Expectation:
+    """A scenario's expected outcome, and how a run is judged against it.
+
+    ``HOLDS``: reproduced when every criterion passes. ``DIVERGES``: reproduced when the flight
+    started and at least one of ``diverged_if`` (criterion names; empty: any criterion) failed,
+    i.e. the instability the scenario exists to show was seen. ``why`` says where the
+    expectation comes from (the thesis's finding).
+    """
+
+    outcome: Outcome = Outcome.HOLDS
+    diverged_if: tuple[str, ...] = ()
+    why: str = ""
+
+    def reproduced(self, result: ScenarioResult) -> bool:
+        if self.outcome is Outcome.HOLDS:
+            return result.passed
+        if not result.criteria:  # the flight never started: nothing was shown
+            return False
+        watched = [c for c in result.criteria if not self.diverged_if or c.name in self.diverged_if]
+        return any(not c.ok for c in watched)
+
+    def verdict(self, result: ScenarioResult) -> str:
+        """One line: the expected outcome and whether this run reproduced it."""
+        if self.outcome is Outcome.HOLDS:
+            return "PASS" if result.passed else "FAIL"
+        got = "REPRODUCED" if self.reproduced(result) else "NOT REPRODUCED"
+        failed = [c.name for c in result.criteria if not c.ok]
+        seen = f"criteria failed: {', '.join(failed)}" if failed else "every criterion passed"
+        why = f"; {self.why}" if self.why else ""
+        return f"expected: {self.outcome.value} — {got} ({seen}{why})"
 
 
 Evaluator = Callable[[Recording, "ScenarioSpec"], tuple[list[Criterion], dict[str, float]]]
@@ -148,3 +195,4 @@ class ScenarioSpec:
     calibration_s: float | None = None  # autopilot calibration delay; None → its default (40 s)
     figure: str = ""  # the thesis figure it mirrors
     coupling: CouplingSpec | None = None
+    expect: Expectation = field(default_factory=Expectation)  # what the run should show

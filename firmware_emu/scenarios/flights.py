@@ -9,7 +9,15 @@ import numpy as np
 
 from firmware_emu.link.setup import LinkSetup
 from firmware_emu.physics.dynamics import PHI, THETA
-from firmware_emu.scenarios.base import Push, Recording, ScenarioSpec, VehicleSetup, Waypoint
+from firmware_emu.scenarios.base import (
+    Expectation,
+    Outcome,
+    Push,
+    Recording,
+    ScenarioSpec,
+    VehicleSetup,
+    Waypoint,
+)
 from firmware_emu.scenarios.metrics import Criterion, fraction_true, recovery_time, step_metrics
 
 HOVER_Z = 1.0  # [m]
@@ -72,7 +80,15 @@ def hover(link: LinkSetup | None = None, name: str = "hover") -> ScenarioSpec:
 def broadcast_latency() -> ScenarioSpec:
     """The hover with XBee broadcast mode's ~1 s variable latency (thesis §4.2.1)."""
     spec = hover(LinkSetup("v2", "broadcast"), name="broadcast-latency")
-    return replace(spec, description="hover with ~1 s variable command latency (XBee broadcast)")
+    return replace(
+        spec,
+        description="hover with ~1 s variable command latency (XBee broadcast): diverges",
+        expect=Expectation(
+            Outcome.DIVERGES,
+            diverged_if=("quad1.max_error_m", "quad1.peak_tilt_deg"),
+            why="the thesis (§4.2.1) found broadcast mode's latency destabilising",
+        ),
+    )
 
 
 # -- point to point (fig 4.8) ------------------------------------------------------------

@@ -3,6 +3,10 @@
 A thin shell over `LogWriter`: it turns the runner's objects into payloads. Simulated time
 in seconds becomes integer nanoseconds of log time.
 
+Foxglove's 3D scene (`groundstation.mcaplog.scene`): every truth sample also gives the transform
+world → `<vehicle>/truth`; the body (arms and rotor discs where `VehicleParams.rotors` puts them,
+`PROP_RADIUS_M`) is drawn once in that frame; the lockstep station's set point is a marker.
+
 The firmware boundary (`fw_setup` once, `fw_trace` every 200 Hz tick: bytes in after the link
 model, reply bytes, IMU sample, ESC pulses) makes a log replayable by `firmware-emu replay`,
 lockstep and serve alike. ``fw_trace=False`` leaves it out (smaller, slightly faster logs).
@@ -21,10 +25,11 @@ from typing import IO, Any
 from firmware_emu.autopilot.comms import Firmware
 from firmware_emu.physics.dynamics import N_RIGID
 from firmware_emu.physics.imu import ImuSample
+from firmware_emu.physics.vehicles import VehicleParams
 from firmware_emu.scenarios.base import ScenarioResult
 from firmware_emu.sim.trace import setup_payload, trace_payload
 from firmware_emu.sim.world import SimVehicle
-from groundstation.mcaplog import payloads
+from groundstation.mcaplog import payloads, scene
 from groundstation.mcaplog.payloads import log_time_ns
 from groundstation.mcaplog.schemas.registry import LogLevel
 from groundstation.mcaplog.topics import SCENARIO_RESULT_TOPIC, VehicleTopics
@@ -41,6 +46,20 @@ def _plain(obj: Any) -> Any:
     if isinstance(obj, list | tuple):
         return [_plain(v) for v in obj]
     return obj
+
+
+# Propeller radius by parameter set [m]: the HORC 250's 5-inch props (thesis ch. 4.1, the
+# k_torque note in physics/vehicles.py); other sets get a disc of 40 % of their arm.
+PROP_RADIUS_M = {"horc250": 0.0635}
+SETPOINT_MARKER_PERIOD_S = 0.1  # the set point marker is written at most at 10 Hz ...
+SETPOINT_MARKER_REFRESH_S = 1.0  # ... when it moves, and once a second when it does not
+
+
+def body_geometry(params: VehicleParams) -> scene.BodyGeometry:
+    """What the 3D view draws of `params`: its rotors' hubs, its propeller radius."""
+    radius = PROP_RADIUS_M.get(params.name, 0.4 * params.arm_length_m)
+    hubs = tuple((float(r.position_m[0]), float(r.position_m[1])) for r in params.rotors)
+    return scene.BodyGeometry(hubs, radius, source=f"firmware_emu.physics.vehicles {params.name}")
 
 
 def wire_number(x: float) -> float | str:
@@ -72,6 +91,8 @@ class SimLog:
         )
         self._topics: dict[str, VehicleTopics] = {}
         self.record_fw_trace = fw_trace
+        self._frames: dict[str, str] = {}  # vehicle → its truth frame, once its body is drawn
+        self._setpoints: dict[str, tuple[float, list[float]]] = {}  # last marker: t, position
 
     def topics(self, name: str) -> VehicleTopics:
         t = self._topics.get(name)
@@ -86,7 +107,15 @@ class SimLog:
         tp = self.topics(name)
         y = v.state
         tn = log_time_ns(t)
-        self.writer.write(tp.truth_pose, tn, payloads.pose_in_frame(tn, y[0:3], *y[6:9]))
+        pose = payloads.pose_in_frame(tn, y[0:3], *y[6:9])
+        self.writer.write(tp.truth_pose, tn, pose)
+        frame = self._frames.get(name)
+        if frame is None:
+            frame = self._frames[name] = scene.truth_frame(name)
+            body = scene.body_scene(tn, frame, body_geometry(v.bare_params or v.params),
+                                    label=f"{name} (truth)")  # fmt: skip
+            self.writer.write(tp.scene_body, tn, body)
+        self.writer.write(tp.tf_truth, tn, scene.frame_transform_from_pose(tn, frame, pose))
         self.writer.write(
             tp.truth_state,
             tn,
@@ -137,7 +166,23 @@ class SimLog:
                                                                     frame.yaw))  # fmt: skip
         if tick.hl is not None:
             self.writer.write(tp.hl_command, tn, payloads.hl_command_from_output(tick.hl))
+            self._setpoint_marker(t, name, tick.hl.pos_sp)
         self.writer.write(tp.setpoint, tn, payloads.setpoint(tick.setpoint))
+
+    def _setpoint_marker(self, t: float, name: str, pos_sp: Sequence[float]) -> None:
+        sp = [float(pos_sp[0]), float(pos_sp[1]), float(pos_sp[2])]
+        last = self._setpoints.get(name)
+        if last is not None:
+            dt = t - last[0]
+            moved = last[1] != sp and dt >= SETPOINT_MARKER_PERIOD_S
+            if not moved and dt < SETPOINT_MARKER_REFRESH_S:
+                return
+        self._setpoints[name] = (t, sp)
+        tn = log_time_ns(t)
+        position = {"x": sp[0], "y": sp[1], "z": sp[2]}
+        self.writer.write(
+            self.topics(name).scene_setpoint, tn, scene.setpoint_scene(tn, name, position)
+        )
 
     def autopilot_status(self, t: float, name: str, status: object) -> None:
         self.writer.write(self.topics(name).autopilot, log_time_ns(t), _plain(status))

@@ -3,6 +3,9 @@
 `log info GS.mcap --truth EMU.mcap` also prints, per vehicle, how the station's estimates
 compare with the emulator's truth over the whole run (`replay_truth`: lag and RMS errors).
 
+`plot` puts several logs on one clock with their `clock` records (as `replay` does), so the
+emulator's truth and the station's mocap of the same motion line up.
+
 Thin: argument handling and printing; the work is in `mcaplog.recover`, `plots` and `replay`.
 Every command that reads a log first passes it through `usable_log`, so a log whose writer
 died (no footer) is recovered on the fly into a temporary file, and the user is told.
@@ -51,6 +54,23 @@ def cmd_recover(args: argparse.Namespace) -> int:
         return 2
     for line in report.lines():
         print(line)
+    return 0
+
+
+def cmd_layout(args: argparse.Namespace) -> int:
+    """`log layout`: the Foxglove layout (3D view, position and attitude plots per vehicle, link
+    statistics, the events) for these vehicles, or where the shipped one is."""
+    from groundstation.mcaplog.layout import SHIPPED, layout_text
+
+    vehicles = tuple(args.vehicle) or ("quad1", "quad2")
+    if args.output is None and not args.vehicle:
+        print(SHIPPED)
+    else:
+        out = Path(args.output or "quadlink-foxglove-layout.json")
+        out.write_text(layout_text(vehicles))
+        print(f"wrote {out}")
+    print("Foxglove: open the log(s) (File > Open local file; several at once merge), then "
+          "Layouts > Import from file… and pick it.", file=sys.stderr)  # fmt: skip
     return 0
 
 
@@ -119,6 +139,10 @@ def register(sub: Any, log_sub: Any) -> None:
     rec.add_argument("log")
     rec.add_argument("-o", "--output", default=None, help="default: LOG.recovered.mcap")
     rec.set_defaults(func=cmd_recover)
+    lay = log_sub.add_parser("layout", help="write a Foxglove layout for quadlink's logs")
+    lay.add_argument("-o", "--output", default=None, help="default: print the shipped file's path")
+    lay.add_argument("--vehicle", action="append", default=[], help="default: quad1, quad2")
+    lay.set_defaults(func=cmd_layout)
     pl = sub.add_parser("plot", help="figures from logs (several logs are overlaid)")
     pl.add_argument("logs", nargs="+", metavar="LOG.mcap")
     pl.add_argument("--out", required=True, help="PNG to write")
@@ -144,18 +168,16 @@ def register(sub: Any, log_sub: Any) -> None:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    from groundstation.figures.data import all_events, figure_panels, run_data
+    from groundstation.figures.data import all_events, figure_panels
     from groundstation.figures.plots import plot_panels
     from groundstation.mcaplog.errors import McapLogError
-    from groundstation.mcaplog.reader import read_messages
 
     try:
         paths = open_logs(args.logs)
     except McapLogError as e:
         print(f"groundstation: {e}", file=sys.stderr)
         return 2
-    runs = [run_data(Path(src).stem, read_messages(p)) for src, p in zip(args.logs, paths,
-                                                                         strict=True)]  # fmt: skip
+    runs = plot_runs(args.logs, paths)
     panels = figure_panels(args.kind, runs, args.vehicle or None)
     title = args.title or f"{args.kind}: " + ", ".join(r.name for r in runs)
     try:
@@ -165,6 +187,21 @@ def cmd_plot(args: argparse.Namespace) -> int:
         return 1
     print(f"wrote {out}")
     return 0
+
+
+def plot_runs(names: list[str], paths: list[Path]) -> list[Any]:
+    """The logs as `figures.data.RunData`, on one clock: each log that records its clock's
+    origin (the runtime's, `firmware-emu serve`'s) is moved onto the first such log's clock,
+    as `groundstation replay` merges them; lockstep logs stay as they are."""
+    from groundstation.figures.data import run_data
+    from groundstation.mcaplog.clock import clock_shifts
+    from groundstation.mcaplog.reader import read_messages
+
+    shifts = clock_shifts(list(paths))
+    return [
+        run_data(Path(src).stem, read_messages(p), shift)
+        for src, p, shift in zip(names, paths, shifts, strict=True)
+    ]
 
 
 def cmd_replay(args: argparse.Namespace) -> int:

@@ -58,6 +58,19 @@ def _protocols(items: Sequence[str], names: Sequence[str]) -> dict[str, str]:
     return out
 
 
+def _mocap_ids(items: Sequence[str]) -> tuple[dict[int, str], dict[str, str]]:
+    """--mocap-id NAME=ID: a number is a MAVLink system id (udp://), anything else a rigid body
+    name (libmotioncapture: vicon://, optitrack://, …); (ids → vehicle, bodies → vehicle)."""
+    ids: dict[int, str] = {}
+    bodies: dict[str, str] = {}
+    for n, v in _pairs(items, "--mocap-id").items():
+        if v.isdigit():
+            ids[int(v)] = n
+        else:
+            bodies[v] = n
+    return ids, bodies
+
+
 def _fly(args: argparse.Namespace) -> int:
     from groundstation.runtime.emulator import Emulator, EmulatorOptions
     from groundstation.runtime.errors import EmulatorError
@@ -72,6 +85,8 @@ def _fly(args: argparse.Namespace) -> int:
         raise UsageError("give --emulate, or --port NAME=URL for each vehicle (see --help)")
     if args.emulate and args.port:
         raise UsageError("--emulate and --port exclude each other")
+    if args.firmware and not args.emulate:
+        raise UsageError("--firmware needs --emulate (it is what the emulator's vehicles run)")
     script = None
     if args.headless:
         from groundstation.headless.errors import ScriptError
@@ -100,6 +115,9 @@ def _fly(args: argparse.Namespace) -> int:
         protos = _protocols(args.protocol, names)
         if len(set(protos.values())) > 1:
             raise UsageError("the emulator serves one protocol for every vehicle")
+        firmware = Path(args.firmware) if args.firmware else None
+        if firmware is not None and not firmware.is_file():
+            raise UsageError(f"--firmware {firmware}: no such file")
         emu_log = log.with_name(log.stem + "-emu.mcap")
         emulator = Emulator(
             EmulatorOptions(
@@ -110,6 +128,7 @@ def _fly(args: argparse.Namespace) -> int:
                 log=emu_log,
                 seed=args.seed,
                 couple=None if pair is None else f"{pair.upper}:{pair.lower}",
+                firmware=firmware,
             )
         )
         print(
@@ -121,7 +140,8 @@ def _fly(args: argparse.Namespace) -> int:
             emulator.start()
         except EmulatorError as e:
             print(f"groundstation: {e}", file=sys.stderr)
-            return 1
+            refused = emulator.proc is not None and emulator.proc.returncode == 2
+            return 2 if refused else 1  # 2: it refused its options (e.g. a bad --firmware ELF)
         ports = emulator.ports
         mocap = emulator.mocap_url
     else:
@@ -135,7 +155,11 @@ def _fly(args: argparse.Namespace) -> int:
             print(
                 "groundstation: no --mocap given: vehicles cannot fly set points", file=sys.stderr
             )
-    ids = {int(v): n for n, v in _pairs(args.mocap_id, "--mocap-id").items()}
+    ids, bodies = _mocap_ids(args.mocap_id)
+    if args.mavlink is not None:
+        from groundstation.mavlink.link import check_url
+
+        check_url(args.mavlink)  # MavlinkError is a ValueError: a usage error
     if script is not None:
         unknown = script.vehicles() - set(names)
         if unknown:
@@ -160,6 +184,8 @@ def _fly(args: argparse.Namespace) -> int:
         links=tuple(VehiclePort(n, ports[n], protos[n]) for n in names),
         mocap_url=mocap,
         mocap_ids=tuple(ids.items()),
+        mocap_bodies=tuple(bodies.items()),
+        mavlink_url=args.mavlink,
         settings=settings,
         log_path=str(log),
         pair=pair,
@@ -218,6 +244,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --emulate: IMU calibration delay [s] (default 5; real: 40)",
     )
     p.add_argument("--link", default="node-to-node", help="with --emulate: link preset")
+    p.add_argument(
+        "--firmware",
+        default=None,
+        metavar="ELF",
+        help="with --emulate: the vehicles run this AVR ELF under simavr (firmware-emu serve "
+        "--firmware) instead of the firmware twin; the ELF calibrates as it was built",
+    )
     p.add_argument("--seed", type=int, default=0, help="with --emulate")
     p.add_argument(
         "--port",
@@ -226,13 +259,27 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=URL",
         help="a vehicle's serial port (device, pty, socket://, loop://)",
     )
-    p.add_argument("--mocap", default=None, metavar="URL", help="udp://HOST:PORT")
+    p.add_argument(
+        "--mocap",
+        default=None,
+        metavar="URL",
+        help="udp://HOST:PORT, or through libmotioncapture vicon://HOST, optitrack://HOST, "
+        "qualisys://HOST, vrpn://HOST, mock://",
+    )
     p.add_argument(
         "--mocap-id",
         action="append",
         default=[],
         metavar="NAME=ID",
-        help="MAVLink system id of a vehicle's body (default: 1, 2, … in order)",
+        help="a vehicle's body: its MAVLink system id (udp://; default 1, 2, … in order) or "
+        "its rigid body name (libmotioncapture; default the vehicle's name), e.g. quad1=cf1",
+    )
+    p.add_argument(
+        "--mavlink",
+        default=None,
+        metavar="URL",
+        help="MAVLink bridge to ground control stations, pymavlink's syntax: "
+        "udpout:127.0.0.1:14550, udpin:0.0.0.0:14550, tcpin:0.0.0.0:5760",
     )
     p.add_argument("--protocol", action="append", default=[], metavar="[NAME=]v1|v2")
     p.add_argument("--rate", type=float, default=20.0, help="HL loop rate [Hz] (default 20)")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -49,8 +49,12 @@ class RunData:
         )
 
 
-def run_data(name: str, messages: Iterable[LoggedMessage]) -> RunData:
+def run_data(name: str, messages: Iterable[LoggedMessage], shift_ns: int = 0) -> RunData:
+    """One log's messages by topic; ``shift_ns`` is added to every log time (to put several
+    logs on one clock: `mcaplog.clock.clock_shifts`)."""
     topics: dict[str, list[LoggedMessage]] = defaultdict(list)
+    if shift_ns:
+        messages = (replace(m, log_time_ns=m.log_time_ns + shift_ns) for m in messages)
     for m in messages:
         topics[m.topic].append(m)
     events = [(m.log_time_ns / 1e9, str(m.data.get("message", ""))) for m in topics[EVENTS_TOPIC]]

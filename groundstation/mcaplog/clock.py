@@ -88,3 +88,12 @@ def read_clock(path: str | Path) -> ClockOrigin | None:
         except (McapError, OSError, ValueError, EOFError, AssertionError):
             pass  # a truncated tail: what was read is all there is
     return None
+
+
+def clock_shifts(paths: list[str | Path] | list[Path]) -> list[int]:
+    """What to add to each log's times to put them all on one clock [ns], as replay merges
+    them: each log that records its origin moves onto the first such log's clock; the others
+    (lockstep, older logs) stay as they are (0)."""
+    origins = [read_clock(p) for p in paths]
+    ref = next((o for o in origins if o is not None), None)
+    return [0 if o is None or ref is None else o.shift_ns(ref) for o in origins]

@@ -28,6 +28,12 @@ VEHICLE_STREAMS: dict[str, str] = {
     "station": "quadlink.StationState",  # the ground station's per-tick decision (mode, estimate)
     "fw/config": "quadlink.FirmwareSetup",  # emulator: how the firmware twin was built (replay)
     "fw/trace": "quadlink.FirmwareTrace",  # emulator: firmware inputs/outputs every 200 Hz tick
+    # Foxglove's 3D panel (mcaplog/scene.py): frames world → <vehicle>/truth (emulator) and
+    # world → <vehicle>/estimate (ground station), the body drawn in them, the set point
+    "tf/truth": "foxglove.FrameTransform",  # emulator: world → <vehicle>/truth
+    "tf/estimate": "foxglove.FrameTransform",  # ground station: world → <vehicle>/estimate
+    "scene/body": "foxglove.SceneUpdate",  # arms and rotors to scale, locked to those frames
+    "scene/setpoint": "foxglove.SceneUpdate",  # the position set point, a marker in world
 }
 
 EVENTS_TOPIC = "/events"
@@ -94,6 +100,10 @@ class VehicleTopics:
     station: str
     fw_config: str
     fw_trace: str
+    tf_truth: str
+    tf_estimate: str
+    scene_body: str
+    scene_setpoint: str
 
     @classmethod
     def of(cls, vehicle: str) -> VehicleTopics:

@@ -2,9 +2,10 @@
 
 A `MocapSource` hands out `(vehicle name, MocapFrame)` pairs with frame times already on the
 runtime's clock, and a descriptor to wait on. `UdpMocapSource` binds a UDP port and decodes the
-emulator's MAVLink ATT_POS_MOCAP datagrams (groundstation.mocap.mavlink); a Vicon source (the
-DataStream SDK, or a Vicon→MAVLink bridge, which this one already reads) comes later behind the
-same interface. Capture times stay the tracker's (regular, jitter-free spacing for the
+emulator's MAVLink ATT_POS_MOCAP datagrams (groundstation.mocap.mavlink); `TrackerSource`
+(groundstation.mocap.libmotioncapture) reads Vicon, OptiTrack, Qualisys and VRPN through
+libmotioncapture behind the same interface (`open_mocap` picks one by the URL's scheme).
+Capture times stay the tracker's (regular, jitter-free spacing for the
 velocity filter), shifted onto the local clock by the lower envelope of (receive − capture)
 (`ClockMapper`), which also notices a tracker (or emulator) restarted with its clock at zero.
 """
@@ -19,6 +20,8 @@ from urllib.parse import urlparse
 from groundstation.mocap.clock import ClockMapper
 from groundstation.mocap.errors import MocapError
 from groundstation.mocap.frame import MocapFrame
+from groundstation.mocap.libmotioncapture import SCHEMES as TRACKER_SCHEMES
+from groundstation.mocap.libmotioncapture import TrackerSource
 from groundstation.mocap.mavlink import MocapDecoder
 
 
@@ -90,10 +93,22 @@ class UdpMocapSource:
         self.sock.close()
 
 
-def open_mocap(url: str | None, ids: Mapping[int, str]) -> UdpMocapSource | None:
-    """The source for `url` (None: no motion capture)."""
+def open_mocap(
+    url: str | None, ids: Mapping[int, str], bodies: Mapping[str, str] | None = None
+) -> MocapSource | None:
+    """The source for `url` (None: no motion capture): `udp://HOST:PORT` (ATT_POS_MOCAP, `ids`:
+    MAVLink system id → vehicle), or a tracker through libmotioncapture (`vicon://HOST`,
+    `optitrack://HOST`, `qualisys://HOST`, `vrpn://HOST`, `mock://`; `bodies`: rigid body name
+    → vehicle, default each vehicle's own name)."""
     if url is None:
         return None
     if url.startswith("udp://"):
         return UdpMocapSource(url, ids)
-    raise MocapError(f"unknown motion capture source {url!r}; supported: udp://HOST:PORT")
+    scheme = urlparse(url).scheme
+    if scheme in TRACKER_SCHEMES:
+        return TrackerSource(url, bodies or {n: n for n in ids.values()})
+    raise MocapError(
+        f"unknown motion capture source {url!r}; supported: udp://HOST:PORT, "
+        + ", ".join(f"{s}://HOST" for s in TRACKER_SCHEMES if s != "mock")
+        + ", mock://"
+    )

@@ -21,8 +21,10 @@ and the pipe to the UI; it calls these methods and moves bytes. Safety policy li
 - arm/calibrate only from the station's idle mode (idle pulse); idle and disarm are refused
   while the vehicle flies (use land, or kill); kill is never refused and goes out at once;
 - when the vehicle reports itself disarmed (failsafe, reboot, kill) the station goes idle;
-- motion capture older than `mocap_timeout_s` in flight stops the set points: the vehicle's
-  own link-loss failsafe (level and descend, then motors off) takes over.
+- motion capture of a flying vehicle that stops: hold, then land (`station.dropout`): after
+  0.1 s a goto or intercept holds; older than `mocap_timeout_s` the station lands and the set
+  points stop: the vehicle's own link-loss failsafe (level and descend, then motors off)
+  takes over until it is seen again.
 """
 
 from __future__ import annotations
@@ -58,6 +60,7 @@ from groundstation.scenarios.catalogue import LIVE_SCENARIOS
 from groundstation.scenarios.pair import PairConfig
 from groundstation.scenarios.runner import ScenarioRun
 from groundstation.station.config import VehicleConfig
+from groundstation.station.dropout import DropoutAction, DropoutPolicy
 from groundstation.station.errors import ValidationError
 from groundstation.station.fleet import Fleet
 from groundstation.station.types import StationMode
@@ -110,6 +113,7 @@ class StationCore:
         self.journal = Journal()
         self.requests = OperatorRequests(self.v, self.fleet, self.settings, self.journal, pair)
         self.downlink = Downlink(self.v, self.fleet, self.journal, self.requests.resolve)
+        self.dropout = DropoutPolicy(land_after_s=self.settings.mocap_timeout_s)
         self._next_heartbeat = 0.0
         self._next_stats = 0.0
         self.ticks = 0
@@ -252,15 +256,23 @@ class StationCore:
                 self.journal.event(t, "info", f"{n}: landed, disarming", n)
             v.prev_mode = tk.mode
             age = v.mocap_age(t)
-            stale = tk.mode is not StationMode.IDLE and (age is None or age > s.mocap_timeout_s)
+            drop = self.dropout.step(n, tk.mode, age)  # hold, then land (station/dropout)
+            if drop.action is DropoutAction.HOLD:
+                self.station(n).hold()
+                self.journal.event(
+                    t, "warning", f"{n}: motion capture lost for {age:.2f} s: holding", n
+                )
+            elif drop.action is DropoutAction.LAND:
+                self.fleet.land(n)
+            stale = drop.stale
             if stale != v.stale:
                 v.stale = stale
                 if stale:
                     self.journal.event(
                         t,
                         "error",
-                        f"{n}: motion capture lost in {tk.mode.value}: set points stopped, "
-                        "the vehicle's failsafe takes over",
+                        f"{n}: motion capture lost in {tk.mode.value}: landing; set points "
+                        "stopped, the vehicle's failsafe takes over until it is seen again",
                         n,
                     )
                 else:

@@ -21,7 +21,8 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from groundstation.bus import Shutdown, UiRequest
-from groundstation.mocap.udp import UdpMocapSource
+from groundstation.mavlink.endpoint import MavlinkEndpoint
+from groundstation.mocap.udp import MocapSource
 from groundstation.runtime.core import StationCore
 from groundstation.runtime.lifecycle import Lifecycle
 from groundstation.runtime.links import Link
@@ -40,19 +41,21 @@ class RuntimeIO:
     Owns the inbox (requests received from the UI, not yet handled). Is handed, by the
     `Runtime` that owns them: the core, the links, the mocap source, the UI's end of the pipe
     (None: no UI), the loop's settings and trace, its lifecycle (a Shutdown request begins a
-    shutdown, a closed pipe stops the loop) and its clock (`now`, runtime seconds).
+    shutdown, a closed pipe stops the loop), its clock (`now`, runtime seconds) and the MAVLink
+    bridge (None: none), whose requests take the UI's path into the core, after the UI's.
     """
 
     def __init__(
         self,
         core: StationCore,
         links: dict[str, Link],
-        mocap: UdpMocapSource | None,
+        mocap: MocapSource | None,
         conn: Connection | None,
         settings: RuntimeSettings,
         trace: LoopTrace,
         lifecycle: Lifecycle,
         now: Callable[[], float],
+        mavlink: MavlinkEndpoint | None = None,
     ) -> None:
         self.core = core
         self.links = links
@@ -62,6 +65,7 @@ class RuntimeIO:
         self.trace = trace
         self.lifecycle = lifecycle
         self.now = now
+        self.mavlink = mavlink
         self.inbox: list[UiRequest] = []  # received from the UI, not yet handled
 
     def service_links(self, t: float) -> None:
@@ -110,6 +114,15 @@ class RuntimeIO:
         for req in inbox:
             if isinstance(req, Shutdown):
                 self.lifecycle.begin_shutdown(t)
+            if self.mavlink is not None:
+                self.mavlink.operator(t, req)  # the operator's kill latches MAVLink arming
+            self.core.handle(t, req)
+
+    def handle_mavlink(self, t: float) -> None:
+        """Hand what MAVLink clients asked to the core, as the UI's requests are (after them)."""
+        if self.mavlink is None:
+            return
+        for req in self.mavlink.receive(t):
             self.core.handle(t, req)
 
     def guard_sleep(self, seconds: float) -> None:
@@ -143,8 +156,10 @@ class RuntimeIO:
                 rlist.append(fd)
             elif link.port is not None:
                 polled = True
-        if self.mocap is not None:
-            rlist.append(self.mocap.sock)
+        if self.mocap is not None and (fd := self.mocap.fileno()) is not None:
+            rlist.append(fd)
+        if self.mavlink is not None and (fd := self.mavlink.fileno()) is not None:
+            rlist.append(fd)
         if self.conn is not None:
             rlist.append(self.conn)
         return rlist, polled
@@ -164,12 +179,13 @@ class RuntimeIO:
             return False
         t = self.now()
         fds = {r if isinstance(r, int) else r.fileno() for r in ready}
-        if self.mocap is not None and self.mocap.sock.fileno() in fds:
+        if self.mocap is not None and self.mocap.fileno() in fds:
             for name, frame in self.mocap.poll(t):
                 self.core.on_mocap(t, name, frame)
         if self.conn is not None and self.conn.fileno() in fds:
             self.receive(t)
         self.handle_inbox(t)  # with what the guard received and kept for the tick
+        self.handle_mavlink(t)  # non-blocking; after the UI's (a kill there comes first)
         self.read_links(t, fds if not polled else None)
         self.write_links(t)  # kill and other commands go out at once
         self.trace.handled_input(time.monotonic())

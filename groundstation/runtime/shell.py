@@ -14,9 +14,11 @@ never disturbs it:
     wait (select on ports, motion capture, UI pipe) until the next tick is due
       ├─ bytes from a port      → core.on_rx          (timestamped on arrival)
       ├─ mocap datagrams        → core.on_mocap
-      └─ UI requests            → core.handle → urgent bytes (kill) written at once
+      ├─ UI requests            → core.handle → urgent bytes (kill) written at once
+      └─ MAVLink clients        → bridge (groundstation.mavlink) → core.handle, after the UI's
     tick: core.tick(t) → set point frames → ports; resend/expire commands; reopen lost ports
-    every 1/snapshot_hz: Snapshot → UI;  always: events and answers → UI, records → MCAP
+    every 1/snapshot_hz: Snapshot → UI (and the bridge);  always: events and answers → UI
+    (the bridge's answers → its clients as COMMAND_ACK/STATUSTEXT), records → MCAP
 
 Timing: input is handled until a guard before a tick (`io.INPUT_GUARD_S`, or 1.5 × the
 longest recent handling); then the loop only sleeps (and spins the last `io.SPIN_S`), and the
@@ -46,10 +48,12 @@ from pathlib import Path
 from typing import IO, Any, cast
 
 from groundstation.bus import EventRecord, RunSummary, Shutdown, Snapshot
+from groundstation.mavlink.endpoint import MavlinkEndpoint
 from groundstation.mcaplog.bgfile import BackgroundFile
 from groundstation.mcaplog.payloads import log_time_ns
+from groundstation.mcaplog.scene import BodyGeometry
 from groundstation.mcaplog.writer import LogWriter
-from groundstation.mocap.udp import UdpMocapSource, open_mocap
+from groundstation.mocap.udp import MocapSource, open_mocap
 from groundstation.runtime.core import StationCore
 from groundstation.runtime.io import RuntimeIO
 from groundstation.runtime.lifecycle import Lifecycle
@@ -75,6 +79,8 @@ class RuntimeOptions:
     links: tuple[VehiclePort, ...]
     mocap_url: str | None = None  # udp://HOST:PORT, or None for no motion capture
     mocap_ids: tuple[tuple[int, str], ...] = ()  # MAVLink system id → vehicle; default 1, 2, …
+    mocap_bodies: tuple[tuple[str, str], ...] = ()  # rigid body → vehicle (libmotioncapture)
+    mavlink_url: str | None = None  # the MAVLink bridge: udpout:HOST:PORT, udpin:…, tcpin:…
     settings: RuntimeSettings = field(default_factory=RuntimeSettings)
     log_path: str | None = None  # default: logs/gs-YYYYmmdd-HHMMSS.mcap
     duration_s: float | None = None  # stop by itself after this long (benchmarks)
@@ -104,11 +110,20 @@ class Runtime:
         self.settings = opts.settings
         self.conn = conn
         self.core = StationCore(opts.vehicles, opts.links, opts.settings, opts.pair)
+        self.core.journal.scene.geometry = {  # the bodies the log's 3D scene draws
+            c.name: BodyGeometry.plus(c.arm_length_m, c.rotor_radius_m, c.geometry_source)
+            for c in opts.vehicles
+        }
         self.links = {
             lk.name: Link(lk.url, opts.settings.baud, opts.settings.reconnect_s)
             for lk in opts.links
         }
-        self.mocap: UdpMocapSource | None = open_mocap(opts.mocap_url, opts.ids())
+        self.mocap: MocapSource | None = open_mocap(
+            opts.mocap_url, opts.ids(), dict(opts.mocap_bodies) or None
+        )
+        self.mavlink: MavlinkEndpoint | None = None
+        if opts.mavlink_url is not None:
+            self.mavlink = MavlinkEndpoint(opts.mavlink_url, [v.name for v in opts.vehicles])
         self.log_path = opts.resolved_log_path()
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._flush_clock = 0.0
@@ -122,6 +137,7 @@ class Runtime:
                 "rate_hz": str(opts.settings.rate_hz),
                 "links": ", ".join(f"{lk.name}={lk.url} ({lk.protocol})" for lk in opts.links),
                 "mocap": opts.mocap_url or "",
+                "mavlink": opts.mavlink_url or "",
             },
         )
         self.outbox = Outbox(conn)
@@ -139,6 +155,7 @@ class Runtime:
             self.trace,
             self.lifecycle,
             self.now,
+            self.mavlink,
         )
 
     def now(self) -> float:
@@ -160,9 +177,16 @@ class Runtime:
         return self.io.handle_input(timeout)
 
     def _publish(self) -> None:
+        mav = self.mavlink
+        if mav is not None:
+            t = self.now()
+            for note in mav.take_notes():
+                self.core.event(t, "info", note)
         events, results, records = self.core.drain()
         for rec in records:
             self.writer.write(rec.topic, log_time_ns(rec.t), rec.payload)
+        if mav is not None:  # the bridge's answers go to its clients, not to the UI
+            results = mav.publish(self.now(), events, results)
         for ev in events:
             self.outbox.put(ev)
         for r in results:
@@ -211,11 +235,16 @@ class Runtime:
                 io.service_links(t)
                 if t >= next_snapshot:
                     next_snapshot = t + 1.0 / s.snapshot_hz
-                    self.outbox.put(self._snapshot(t))
+                    snap = self._snapshot(t)
+                    self.outbox.put(snap)
+                    if self.mavlink is not None:
+                        self.mavlink.snapshot(t, snap)
                 if t >= next_loop_rec:
                     next_loop_rec = t + 1.0
                     self.core.loop_record(t, *self._pcts(), self._loop_extra())
                 self._publish()
+                if self.mavlink is not None:
+                    self.mavlink.flush(t)  # answers, texts and the streams due
                 self._flush_clock = t  # the log's chunk flush may happen now, after the tick
                 self.writer.maybe_flush()
                 self.trace.done(time.monotonic())
@@ -270,6 +299,10 @@ class Runtime:
             link.close()
         if self.mocap is not None:
             self.mocap.close()
+        if self.mavlink is not None:
+            with contextlib.suppress(Exception):
+                self.mavlink.flush(t)
+            self.mavlink.close()
         self.writer.close()
         ru = resource.getrusage(resource.RUSAGE_SELF)
         p50, p99 = self._pcts()

@@ -39,6 +39,11 @@ class VehicleConfig:
     # is 85 mm at Kp = 2). None: the thesis's PD.
     trim: TrimParams | None = field(default_factory=TrimParams)
     source: str = "thesis ch. 4.1 (HORC quad); hover pulse from the emulator's motor model"
+    # Geometry, for drawing only (the log's Foxglove 3D scene): rotors in a plus layout at
+    # `arm_length_m` from the centre [m], propeller radius [m].
+    arm_length_m: float = 0.125  # FPV 250 frame: 250 mm motor to motor
+    rotor_radius_m: float = 0.0635  # 5 in propellers
+    geometry_source: str = "HORC 250 (thesis ch. 4.1): FPV 250 frame, 5 in props"
 
     def thrust_map(self) -> ThrustMap:
         return ThrustMap.tuned_for_hover(

@@ -10,11 +10,13 @@ from __future__ import annotations
 import time
 from collections import deque
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, ClassVar
 
 from textual import on
 from textual.app import App, ComposeResult
 from textual.binding import Binding, BindingsMap, BindingType
+from textual.command import Provider
 from textual.containers import Horizontal
 from textual.reactive import reactive
 from textual.widgets import Button, Footer, Static
@@ -32,6 +34,7 @@ from groundstation.bus import (
     VehicleAction,
 )
 from groundstation.tui.bindings import ALWAYS, BINDINGS, NUDGE_M, NUDGE_YAW_DEG, replay_bindings
+from groundstation.tui.commands import QuadlinkCommands
 from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected, request_text
 from groundstation.tui.replay.actions import REPLAY_REFUSAL, ReplayActions, live_only_refusal
 from groundstation.tui.replay.controls import ReplayControls
@@ -49,7 +52,9 @@ class QuadlinkApp(App[None], inherit_bindings=False):
 
     CSS_PATH = "quadlink.tcss"
     AUTO_FOCUS = None  # letters are commands; a field takes them only when the operator clicks it
-    ENABLE_COMMAND_PALETTE = False
+    # ctrl+p: scenarios, replay seeks, theme, screenshot, help; never arming or flying
+    ENABLE_COMMAND_PALETTE = True
+    COMMANDS: ClassVar[set[type[Provider] | Callable[[], type[Provider]]]] = {QuadlinkCommands}
     BINDINGS: ClassVar[list[BindingType]] = list(BINDINGS)
 
     snapshot: reactive[Snapshot | None] = reactive(None, always_update=True, init=False)
@@ -112,7 +117,7 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         yield self.vehicles_box
         yield self.scenario_panel
         yield self.event_log
-        yield Footer()
+        yield Footer(show_command_palette=False)  # ctrl+p is in the help screen (and README)
 
     async def on_mount(self) -> None:
         if self.vehicles:
@@ -328,8 +333,13 @@ class QuadlinkApp(App[None], inherit_bindings=False):
 
     def action_edit(self, field: str) -> None:
         if self.selected is not None:
-            # at once, not `focus()` (deferred): the keys typed right after must find it focused
-            self.screen.set_focus(self.column(self.selected).entry.field(field))
+            # at once, not `focus()` (deferred): the keys typed right after must find it focused,
+            # its text selected so that they replace it (not only when the Focus event is
+            # handled: not at all when the field had focus already or the focus came back
+            # with the terminal's)
+            inp = self.column(self.selected).entry.field(field)
+            self.screen.set_focus(inp)
+            inp.select_all()
 
     def action_unfocus(self) -> None:
         self.screen.set_focus(None)
@@ -346,7 +356,26 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             self.scenario_panel.close()
         else:
             await self.scenario_panel.open(self.vehicles)
+            self.scenario_panel.focus()  # its keys (pick, start) act at once
         self.set_class(self.scenario_panel.display, "-scenarios")
+
+    def run_scenarios_action(self) -> None:
+        """The scenario panel's toggle, from the command palette."""
+        self.run_worker(self.action_scenarios(), exclusive=True, group="scenario-panel")
+
+    def palette_screenshot(self) -> None:
+        """An SVG of the screen in the current directory, named in the event log."""
+        path = self.save_screenshot(path=".")
+        self.log_event(None, "info", f"screenshot: {path}")
+
+    def log_paths(self) -> list[str]:
+        """The logs of this session: the runtime's and, beside it, the emulator's (--emulate)."""
+        snap = self.snapshot
+        if self.replay is not None or snap is None or not snap.log_path:
+            return []
+        gs = Path(snap.log_path)
+        emu = gs.with_name(f"{gs.stem}-emu{gs.suffix}")
+        return [str(gs)] + ([str(emu)] if emu.exists() else [])
 
     async def action_quit(self) -> None:
         self.send_shutdown()
@@ -370,3 +399,13 @@ def run_tui(client: RuntimeClient, title: str = "quadlink", **kw: Any) -> None:
             app.send_shutdown()
         finally:
             client.close()
+            print_log_paths(app)
+
+
+def print_log_paths(app: QuadlinkApp, file: Any = None) -> None:
+    """On exit: where this session's logs went (nothing in a replay)."""
+    paths = app.log_paths()
+    if paths:
+        print("logs: " + ", ".join(paths), file=file, flush=True)
+        print(f"  see them: groundstation log info {paths[0]}; "
+              f"groundstation plot {' '.join(paths)} --out run.png", file=file)  # fmt: skip

@@ -64,10 +64,12 @@ _TABLE: tuple[tuple[str, str, str, str, bool, str], ...] = (
     ("escape", "unfocus", "Leave field", "unfocus", False,
      "leave a field (letters become commands again)"),
     ("question_mark,f1", "help", "Help", "help", True, "this help"),
+    ("ctrl+p", "command_palette", "Palette", "palette", False,
+     "command palette: scenarios, replay seek, theme, screenshot (never arming or flying)"),
     ("ctrl+q", "quit", "Quit", "quit", True, "quit: sends Shutdown to the runtime, then closes"),
 )
 # fmt: on
-PRIORITY = {"kill", "quit", "edit-x", "edit-y", "edit-z", "edit-yaw"}
+PRIORITY = {"kill", "quit", "edit-x", "edit-y", "edit-z", "edit-yaw", "palette"}
 ALWAYS = {"kill", "kill-k", "quit", "help"}  # also while the help screen is up
 # what a replay cannot do: these keys are hidden in replay and say why when pressed
 LIVE_ONLY = {

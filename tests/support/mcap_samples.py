@@ -9,11 +9,18 @@ from __future__ import annotations
 from typing import Any
 
 from groundstation.mcaplog.payloads import pose_in_frame, setpoint, vehicle_state
+from groundstation.mcaplog.scene import BodyGeometry, body_scene, frame_transform_from_pose
 from groundstation.mcaplog.topics import GLOBAL_TOPICS, VEHICLE_STREAMS, vehicle_topic
 from groundstation.protocol.messages import Setpoint
 
 SAMPLES: dict[str, dict[str, Any]] = {
     "foxglove.PoseInFrame": pose_in_frame(1_500_000_000, (1.0, -2.0, 0.5), 0.1, -0.2, 2.0),
+    "foxglove.FrameTransform": frame_transform_from_pose(
+        1_500_000_000, "quad1/truth", pose_in_frame(1_500_000_000, (1.0, -2.0, 0.5), 0.1, 0, 2.0)
+    ),
+    "foxglove.SceneUpdate": body_scene(
+        1_500_000_000, "quad1/truth", BodyGeometry.plus(0.125, 0.0635), label="quad1"
+    ),
     "foxglove.Log": {
         "timestamp": {"sec": 3, "nsec": 5},
         "level": 3,

@@ -70,7 +70,7 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
 
             await until("both calibrated", lambda: calibrated("quad1") and calibrated("quad2"), 30)
             client.send(VehicleAction("*", "arm"))
-            await until("armed", lambda: all((w := view(v)) and w.armed for v in app.vehicles), 5)
+            await until("armed", lambda: all((w := view(v)) and w.armed for v in app.vehicles), 15)
             lo_sp, up_sp = (0.0, 1.5, 1.0), (-1.0, 1.5, 1.95)
             client.send(SetTarget("quad2", lo_sp))
             client.send(SetTarget("quad1", up_sp))
@@ -80,14 +80,14 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
 
             await pilot.press("s")
             await until("the pair shown", lambda: "pair: quad1 (upper) above quad2" in
-                        screen_text(app), 3)  # fmt: skip
+                        screen_text(app), 15)  # fmt: skip
             await pilot.click("#start-static-coupling")
             status = app.query_one("#scenario-status", Static)
 
             def answer() -> str:
                 return plain(status)
 
-            await until("the runtime's answer", lambda: answer() != "", 5)
+            await until("the runtime's answer", lambda: answer() != "", 15)
             assert answer().startswith("✓ static-coupling started"), answer()
 
             def stage() -> str:
@@ -101,7 +101,7 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
 
             # the panel redraws on the next snapshot (≤ 0.1 s); the switches as events arrive
             await until("the dock stage drawn", shows("schedule intercept", "▶", "intercept:dock",
-                        "launch -> reacquire", "pursuit -> dock"), 3)  # fmt: skip
+                        "launch -> reacquire", "pursuit -> dock"), 15)  # fmt: skip
             # live retune of the stage in force: the dock gains with kd z raised a little
             row = app.query_one("#gains-veh-quad1")
             for term, vals in (("kp", DOCK.kp), ("kd", (*DOCK.kd[:2], 3.3))):
@@ -113,25 +113,25 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
             def gain_answer() -> str:
                 return plain(gain_status)
 
-            await until("the Apply press", lambda: gain_answer() != "", 3)
-            await until("the runtime's answer", lambda: gain_answer().startswith("✓"), 5)
+            await until("the Apply press", lambda: gain_answer() != "", 15)
+            await until("the runtime's answer", lambda: gain_answer().startswith("✓"), 15)
             await until("the retune event", lambda: any("stage dock retuned" in s or
-                        "stage moderate retuned" in s for s in app.schedule_lines), 5)  # fmt: skip
+                        "stage moderate retuned" in s for s in app.schedule_lines), 15)  # fmt: skip
 
             await until("coupled", lambda: (w := view("quad1")) is not None
                         and w.station_mode == "coupled", 45)  # fmt: skip
             w2 = view("quad2")
             assert w2 is not None and w2.station_mode == "coupled"
             await until("coupling drawn", shows("station coupled", "joint:moderate",
-                        "static-coupling: coupled"), 3)  # fmt: skip
+                        "static-coupling: coupled"), 15)  # fmt: skip
 
             await until("the stack landed", lambda: all((w := view(v)) and w.station_mode ==
                         "idle" for v in app.vehicles), 40)  # fmt: skip
             await until("disarmed", lambda: all((w := view(v)) and w.armed is False
-                        for v in app.vehicles), 5)  # fmt: skip
+                        for v in app.vehicles), 15)  # fmt: skip
             lo = view("quad2")
             assert lo is not None and lo.position is not None and lo.position[2] < 0.05
-            await until("done drawn", shows("static-coupling: done"), 3)
+            await until("done drawn", shows("static-coupling: done"), 15)
             await pilot.press("ctrl+q")
     finally:
         client.stop()

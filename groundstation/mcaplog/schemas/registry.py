@@ -1,7 +1,8 @@
 """JSON schemas of every MCAP channel (schema encoding "jsonschema", message encoding "json").
 
-Foxglove's well-known schemas are used where one fits (`foxglove.PoseInFrame`, `foxglove.Log`)
-so Foxglove's 3D and Log panels understand them; the rest are ours, named `quadlink.<Name>`.
+Foxglove's well-known schemas are used where one fits (`foxglove.PoseInFrame`, `foxglove.Log`,
+`foxglove.FrameTransform`, `foxglove.SceneUpdate`: `scene.py`) so Foxglove's 3D and Log panels
+understand them; the rest are ours, named `quadlink.<Name>`.
 Units are SI and radians unless a field name says otherwise (`thrust_us`, `pulses_us`).
 """
 
@@ -26,6 +27,7 @@ from groundstation.mcaplog.schemas.loop import (
     SETPOINT,
     STATION_STATE,
 )
+from groundstation.mcaplog.schemas.scene import FRAME_TRANSFORM, SCENE_UPDATE
 
 SCHEMA_ENCODING = "jsonschema"
 MESSAGE_ENCODING = "json"
@@ -176,6 +178,8 @@ _FIRMWARE_TRACE = _obj(
 SCHEMAS: dict[str, JsonSchema] = {
     "foxglove.PoseInFrame": _POSE_IN_FRAME,
     "foxglove.Log": _LOG,
+    "foxglove.FrameTransform": FRAME_TRANSFORM,
+    "foxglove.SceneUpdate": SCENE_UPDATE,
     "quadlink.VehicleState": _VEHICLE_STATE,
     "quadlink.ImuSample": _IMU_SAMPLE,
     "quadlink.MotorPulses": _MOTOR_PULSES,

@@ -106,15 +106,22 @@ def parse_gains(texts: Sequence[str]) -> tuple[float, float, float]:
 class ScenarioPanel(Vertical):
     """Hidden until `open()`; `close()` (or Escape inside it) hides it again."""
 
+    # keyboard-only: the panel takes the focus when it opens (`QuadlinkApp.action_scenarios`);
+    # ←/→ pick a scenario, Enter starts the picked one, Esc closes (also ctrl+p: "Start …")
     BINDINGS: ClassVar[list[BindingType]] = [
-        Binding("escape", "close", "Close scenarios", id="scenario-close")
+        Binding("escape", "close", "Close scenarios", id="scenario-close"),
+        Binding("left", "pick(-1)", "Previous scenario", id="scenario-previous"),
+        Binding("right", "pick(1)", "Next scenario", id="scenario-next"),
+        Binding("enter", "start_picked", "Start scenario", id="scenario-start"),
     ]
+    can_focus = True
 
     def __init__(self, *, id: str | None = None) -> None:
         super().__init__(id=id)
         self.vehicles: list[str] = []
         self._filled: set[str] = set()
         self.display = False
+        self.picked = 0  # index in SCENARIOS of the scenario Enter starts
 
     async def open(self, vehicles: Sequence[str]) -> None:
         if list(vehicles) != self.vehicles or not self.children:
@@ -122,10 +129,24 @@ class ScenarioPanel(Vertical):
             self._filled.clear()
             await self.recompose()
         self.display = True
+        self._show_picked()
         self._show(getattr(self.app, "snapshot", None))
 
     def action_close(self) -> None:
         self.close()
+
+    def action_pick(self, step: int) -> None:
+        self.picked = (self.picked + step) % len(SCENARIOS)
+        self._show_picked()
+
+    def action_start_picked(self) -> None:
+        self.post_message(Request(StartScenario(SCENARIOS[self.picked][0])))
+
+    def _show_picked(self) -> None:
+        for i, (name, _) in enumerate(SCENARIOS):
+            button = self.query_one(f"#start-{name}", Button)
+            button.set_class(i == self.picked, "-picked")
+            button.label = f"{'▶ ' if i == self.picked else ''}Start {name}"
 
     def close(self) -> None:
         if self.has_focus_within:
@@ -135,7 +156,7 @@ class ScenarioPanel(Vertical):
     def compose(self) -> ComposeResult:
         with Horizontal(id="scenario-cols"):
             with Vertical(id="scenario-left"):
-                yield Label("SCENARIOS  (s or Esc closes)", classes="section")
+                yield Label("SCENARIOS  ←/→ pick, Enter starts; s or Esc closes", classes="section")
                 yield Static("", id="scenario-current")
                 with Horizontal(id="scenario-buttons"):
                     for name, what in SCENARIOS:

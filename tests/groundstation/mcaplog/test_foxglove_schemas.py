@@ -27,6 +27,14 @@ FOXGLOVE: dict[str, dict[str, Any]] = {
             "orientation": {"x": None, "y": None, "z": None, "w": None},
         },
     },
+    "foxglove.FrameTransform": {
+        "timestamp": {"sec": None, "nsec": None},
+        "parent_frame_id": None,
+        "child_frame_id": None,
+        "translation": {"x": None, "y": None, "z": None},
+        "rotation": {"x": None, "y": None, "z": None, "w": None},
+    },
+    "foxglove.SceneUpdate": {"deletions": None, "entities": None},  # the rest: test_foxglove_scene
     "foxglove.Log": {
         "timestamp": {"sec": None, "nsec": None},
         "level": None,
