@@ -91,6 +91,7 @@ class VehicleView:
     thrust_cmd_us: float | None
     saturated: bool = False
     mocap_age_s: float | None = None
+    mocap_rate_hz: float | None = None  # frames/s over the last second (None: never seen)
     reference_position: tuple[float, float, float] | None = None  # tracked this tick [m]
     #   (the landing ramp, the docking aim: differs from position_sp outside goto/hold)
     setpoints_sent: bool = True  # False while the link is down or motion capture is stale

@@ -12,11 +12,16 @@ rotor disc per rotor, to scale from `BodyGeometry`) is a `foxglove.SceneUpdate` 
 /<vehicle>/scene/body whose entities are frame-locked to the vehicle frame, so it moves with
 the transforms; it is written once per frame (entities without a lifetime stay until
 replaced). The set point (`setpoint_scene`) is a sphere in `world` on /<vehicle>/scene/setpoint.
+The ground station also draws its geofence (`geofence_scene`: the box's 12 edges, a line list in
+`world`, on /scene/geofence) and, while a pair is coupled, the stack (`stack_scene`: a rod from
+the upper's estimate frame down to the lower, frame-locked to the upper, on
+/<upper>/scene/stack; deleted when the pair is no longer coupled).
 
 `EstimateScene` derives the ground station's records from what its journal already logs: each
 /<vehicle>/station record (the alpha-beta position estimate and the set point) gives the
 estimate frame, with the yaw of the newest /<vehicle>/mocap/pose (the station estimates no
-roll or pitch; the autopilot's telemetry has them, the 3D view shows the truth's).
+roll or pitch; the autopilot's telemetry has them, the 3D view shows the truth's). The station
+records' `mode` says when both of a pair are "coupled".
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from groundstation.mcaplog.payloads import Quaternion, timestamp
+from groundstation.mcaplog.topics import GEOFENCE_TOPIC
 
 WORLD_FRAME = "world"
 SETPOINT_PERIOD_S = 0.1  # the estimate side writes a moving set point marker at most at 10 Hz
@@ -36,6 +42,11 @@ Color = tuple[float, float, float, float]  # r, g, b, a in 0-1
 TRUTH_COLOR: Color = (0.20, 0.45, 0.90, 1.0)
 ESTIMATE_COLOR: Color = (0.95, 0.55, 0.10, 0.6)
 SETPOINT_COLOR: Color = (0.10, 0.80, 0.30, 0.8)
+GEOFENCE_COLOR: Color = (0.90, 0.20, 0.20, 0.8)
+STACK_COLOR: Color = (0.75, 0.30, 0.85, 0.9)
+LINE_LIST = 2  # foxglove.LineType
+MATCHING_ID = 0  # foxglove.SceneEntityDeletionType
+Box = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]  # (lo, hi) x, y, z [m]
 _IDENTITY: dict[str, float] = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
 
 
@@ -187,6 +198,45 @@ def setpoint_scene(
     return {"deletions": [], "entities": [entity]}
 
 
+def geofence_scene(t_ns: int, box: Box) -> dict[str, Any]:
+    """foxglove.SceneUpdate: the geofence `box` ((lo, hi) in x, y, z [m]) as its 12 edges, a line
+    list in `world` (entity id "geofence", so a changed fence replaces the old one)."""
+    (x0, x1), (y0, y1), (z0, z1) = box
+    corners = [(x, y, z) for z in (z0, z1) for y in (y0, y1) for x in (x0, x1)]  # bit 0 x, 1 y, 2 z
+    points = [
+        _xyz(*corners[i])
+        for a in range(8)
+        for bit in (1, 2, 4)
+        if not a & bit
+        for i in (a, a | bit)
+    ]
+    line = {"type": LINE_LIST, "pose": _pose(0.0, 0.0, 0.0), "thickness": 2.0,
+            "scale_invariant": True, "points": points, "color": _rgba(GEOFENCE_COLOR),
+            "colors": [], "indices": []}  # fmt: skip
+    entity = _entity(t_ns, WORLD_FRAME, "geofence", False, lines=[line])
+    return {"deletions": [], "entities": [entity]}
+
+
+def stack_scene(t_ns: int, upper: str, lower: str, drop_m: float) -> dict[str, Any]:
+    """foxglove.SceneUpdate: the coupled stack, a rod from the upper's estimate frame down
+    `drop_m` to the lower (frame-locked to the upper, so it follows the stack), labelled."""
+    d = max(float(drop_m), 0.01)
+    rod = {"pose": _pose(0.0, 0.0, -d / 2), "size": _xyz(0.03, 0.03, d),
+           "bottom_scale": 1.0, "top_scale": 1.0, "color": _rgba(STACK_COLOR)}  # fmt: skip
+    text = {"pose": _pose(0.0, 0.0, 0.15), "billboard": True, "font_size": 14.0,
+            "scale_invariant": True, "color": _rgba(STACK_COLOR),
+            "text": f"coupled: {upper} on {lower}"}  # fmt: skip
+    frame = estimate_frame(upper)
+    entity = _entity(t_ns, frame, f"{upper}/stack", True, cylinders=[rod], texts=[text])
+    return {"deletions": [], "entities": [entity]}
+
+
+def stack_deletion(t_ns: int, upper: str) -> dict[str, Any]:
+    """foxglove.SceneUpdate removing `upper`'s stack entity (the pair is no longer coupled)."""
+    deletion = {"timestamp": timestamp(t_ns), "type": MATCHING_ID, "id": f"{upper}/stack"}
+    return {"deletions": [deletion], "entities": []}
+
+
 DEFAULT_GEOMETRY = BodyGeometry.plus(
     0.125, 0.0635, "HORC 250 (thesis ch. 4.1): 125 mm arms, 5 in props"
 )
@@ -200,10 +250,18 @@ class EstimateScene:
     record implies: a /<vehicle>/station record gives the transform world → <vehicle>/estimate
     (with the newest mocap yaw), the body once per vehicle and the set point marker (when it
     moved, at most every `SETPOINT_PERIOD_S`). `geometry` by vehicle name (default
-    `DEFAULT_GEOMETRY`); the shell sets it from its vehicle configuration.
+    `DEFAULT_GEOMETRY`); the shell sets it from its vehicle configuration, and `geofence` (drawn
+    with the first record after it is set or changed) and `pairs` ((upper, lower): the stack is
+    drawn when both report mode "coupled", and deleted when either stops) from its settings.
     """
 
     geometry: dict[str, BodyGeometry] = field(default_factory=dict)
+    geofence: Box | None = None
+    pairs: tuple[tuple[str, str], ...] = ()
+    _fence_drawn: Box | None = None
+    _mode: dict[str, str] = field(default_factory=dict)
+    _z: dict[str, float] = field(default_factory=dict)
+    _stacked: set[str] = field(default_factory=set)
     _yaw: dict[str, float] = field(default_factory=dict)
     _drawn: set[str] = field(default_factory=set)
     _setpoint: dict[str, tuple[float, Any]] = field(default_factory=dict)
@@ -211,6 +269,9 @@ class EstimateScene:
     def records(
         self, topic: str, t: float, payload: Mapping[str, Any]
     ) -> Iterator[tuple[str, float, dict[str, Any]]]:
+        if self.geofence is not None and self.geofence != self._fence_drawn:
+            self._fence_drawn = self.geofence
+            yield GEOFENCE_TOPIC, t, geofence_scene(max(0, round(t * 1e9)), self.geofence)
         if not topic.startswith("/"):
             return
         vehicle, _, stream = topic[1:].partition("/")
@@ -241,3 +302,23 @@ class EstimateScene:
         if sp is not None and due:
             self._setpoint[vehicle] = (t, dict(sp))
             yield f"/{vehicle}/scene/setpoint", t, setpoint_scene(t_ns, vehicle, sp)
+        if self.pairs:
+            self._mode[vehicle] = str(payload.get("mode", ""))
+            self._z[vehicle] = float(payload["position_estimate"]["z"])
+            yield from self._stack(t, t_ns, vehicle)
+
+    def _stack(
+        self, t: float, t_ns: int, vehicle: str
+    ) -> Iterator[tuple[str, float, dict[str, Any]]]:
+        for upper, lower in self.pairs:
+            if vehicle not in (upper, lower):
+                continue
+            coupled = self._mode.get(upper) == self._mode.get(lower) == "coupled"
+            topic = f"/{upper}/scene/stack"
+            if coupled and upper not in self._stacked:
+                self._stacked.add(upper)
+                drop = self._z[upper] - self._z[lower]
+                yield topic, t, stack_scene(t_ns, upper, lower, drop)
+            elif not coupled and upper in self._stacked:
+                self._stacked.discard(upper)
+                yield topic, t, stack_deletion(t_ns, upper)

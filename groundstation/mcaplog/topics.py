@@ -1,8 +1,8 @@
 """Every MCAP topic and the schema it carries: the one place that defines them.
 
 Per-vehicle topics are `/<vehicle>/<stream>` (e.g. `/quad1/truth/pose`); global topics are
-`/events` (foxglove.Log) and `/scenario/result`. A vehicle name is a letter followed by
-letters, digits or underscores.
+`/events` (foxglove.Log), `/scenario/result`, `/scene/geofence` and the like. A vehicle name is
+a letter followed by letters, digits or underscores.
 """
 
 from __future__ import annotations
@@ -34,18 +34,21 @@ VEHICLE_STREAMS: dict[str, str] = {
     "tf/estimate": "foxglove.FrameTransform",  # ground station: world → <vehicle>/estimate
     "scene/body": "foxglove.SceneUpdate",  # arms and rotors to scale, locked to those frames
     "scene/setpoint": "foxglove.SceneUpdate",  # the position set point, a marker in world
+    "scene/stack": "foxglove.SceneUpdate",  # ground station, on the upper: the coupled stack
 }
 
 EVENTS_TOPIC = "/events"
 SCENARIO_RESULT_TOPIC = "/scenario/result"
 OPERATOR_TOPIC = "/operator"
 LOOP_TOPIC = "/runtime/loop"
+GEOFENCE_TOPIC = "/scene/geofence"  # ground station: the geofence box in world (mcaplog/scene.py)
 
 GLOBAL_TOPICS: dict[str, str] = {
     EVENTS_TOPIC: "foxglove.Log",
     SCENARIO_RESULT_TOPIC: "quadlink.ScenarioResult",
     OPERATOR_TOPIC: "quadlink.OperatorRequest",  # what the operator asked, and the answer
     LOOP_TOPIC: "quadlink.LoopStats",  # the ground station's high-level loop timing
+    GEOFENCE_TOPIC: "foxglove.SceneUpdate",
 }
 
 _VEHICLE_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
@@ -104,6 +107,7 @@ class VehicleTopics:
     tf_estimate: str
     scene_body: str
     scene_setpoint: str
+    scene_stack: str
 
     @classmethod
     def of(cls, vehicle: str) -> VehicleTopics:

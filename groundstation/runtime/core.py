@@ -195,6 +195,7 @@ class StationCore:
         v.frame = frame
         v.last_frame = frame
         v.last_frame_rx = t
+        v.mocap_frames.add(t)
         p = frame.position
         self.journal.record(
             v.topics.mocap_pose, t, pose_in_frame(log_time_ns(frame.t), p, 0.0, 0.0, frame.yaw)

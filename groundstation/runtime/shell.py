@@ -114,6 +114,10 @@ class Runtime:
             c.name: BodyGeometry.plus(c.arm_length_m, c.rotor_radius_m, c.geometry_source)
             for c in opts.vehicles
         }
+        fence = opts.settings.geofence  # drawn in world; the pair's stack when it couples
+        self.core.journal.scene.geofence = (fence.x, fence.y, fence.z)
+        if opts.pair is not None:
+            self.core.journal.scene.pairs = ((opts.pair.upper, opts.pair.lower),)
         self.links = {
             lk.name: Link(lk.url, opts.settings.baud, opts.settings.reconnect_s)
             for lk in opts.links

@@ -103,6 +103,7 @@ class VehicleState:
         self.frame: MocapFrame | None = None  # newest, not yet given to the station
         self.last_frame: MocapFrame | None = None
         self.last_frame_rx: float | None = None
+        self.mocap_frames = RateMeter(window_s=1.0)  # frames/s over the last second
         self.out = bytearray()
         self.pending: dict[int, Pending] = {}
         self.cmd_seq = 0
@@ -246,6 +247,7 @@ def vehicle_view(t: float, v: VehicleState, st: VehicleStation, baud: int) -> Ve
         thrust_cmd_us=None if sp is None else sp.thrust_us,
         saturated=bool(hl is not None and hl.saturation.any),
         mocap_age_s=v.mocap_age(t),
+        mocap_rate_hz=None if v.last_frame_rx is None else v.mocap_frames.rate(t),
         reference_position=t3(st.reference_pos),
         setpoints_sent=not v.stale and v.connected(),
         schedule=schedule_view(t, st),

@@ -3,8 +3,8 @@
 Field names, nesting and required fields are those of Foxglove's published JSON Schemas
 (foxglove-sdk `schemas/jsonschema/FrameTransform.json`, `SceneUpdate.json`; the `@foxglove/schemas`
 npm package ships the same), written out here with the builders of `build.py`. The primitives
-quadlink draws (cubes, cylinders, spheres, texts) are spelled out field by field; the ones it
-never writes (arrows, lines, triangles, models) are arrays that stay empty.
+quadlink draws (cubes, cylinders, spheres, lines, texts) are spelled out field by field; the ones
+it never writes (arrows, triangles, models) are arrays that stay empty.
 
 FrameTransform is parent → child: it gives the child frame's origin (``translation``) and
 orientation (``rotation``) in the parent frame, so a point p in the child frame is
@@ -75,6 +75,22 @@ _TEXT = obj(
     },
     title="foxglove.TextPrimitive",
 )
+_LINE = obj(
+    {
+        "type": {"type": "integer", "enum": [0, 1, 2],
+                 "description": "0 LINE_STRIP, 1 LINE_LOOP, 2 LINE_LIST"},
+        "pose": POSE,
+        "thickness": num("line width (pixels if scale_invariant, else metres)"),
+        "scale_invariant": {"type": "boolean"},
+        "points": {"type": "array", "items": obj({"x": num("x"), "y": num("y"), "z": num("z")},
+                                                 title="foxglove.Point3")},
+        "color": COLOR,
+        "colors": {"type": "array", "items": COLOR, "description": "per point (or empty)"},
+        "indices": {"type": "array", "items": {"type": "integer", "minimum": 0},
+                    "description": "into points (or empty: all in order)"},
+    },
+    title="foxglove.LinePrimitive",
+)  # fmt: skip
 _UNUSED: JsonSchema = {"type": "array", "items": {"type": "object"}, "maxItems": 0}
 
 
@@ -95,7 +111,7 @@ SCENE_ENTITY = obj(
         "cubes": _array(_CUBE),
         "spheres": _array(_SPHERE),
         "cylinders": _array(_CYLINDER),
-        "lines": _UNUSED,
+        "lines": _array(_LINE),
         "triangles": _UNUSED,
         "texts": _array(_TEXT),
         "models": _UNUSED,

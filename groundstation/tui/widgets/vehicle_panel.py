@@ -37,6 +37,7 @@ def link_text(
     telemetry_age_s: float | None = None,
     mocap_age_s: float | None = None,
     bar_width: int = 12,
+    mocap_rate_hz: float | None = None,
 ) -> Text:
     label, style = LINK_STATE_STYLE.get(link.state, (link.state, "bold yellow"))
     t = Text.assemble(("LINK ", "bold"), (short_url(link.url), "bold"), "  ", (label, style))
@@ -69,10 +70,17 @@ def link_text(
     t.append(_age(telemetry_age_s), _age_style(telemetry_age_s))
     t.append("  mocap ")
     t.append(_age(mocap_age_s), _age_style(mocap_age_s))
+    t.append(" @ ", "dim")
+    t.append(_rate(mocap_rate_hz), _rate_style(mocap_rate_hz, mocap_age_s))
+    # the link's alarms on a line of their own (the data ages and mocap rate fill this one)
+    alarms = []
     if link.rx_silent_s is not None and link.rx_silent_s > 0.5:
-        t.append(f"  rx silent {link.rx_silent_s:.1f} s", "bold red")
+        alarms.append(f"rx silent {link.rx_silent_s:.1f} s")
     if link.dropped_bytes:
-        t.append(f"  dropped {link.dropped_bytes} B", "bold red")
+        alarms.append(f"dropped {link.dropped_bytes} B")
+    if alarms:
+        t.append("\n  ")
+        t.append("  ".join(alarms), "bold red")
     if link.state != "connected" and link.last_error:
         t.append("\n  ")
         t.append(link.last_error[:60], "bold red")
@@ -132,6 +140,17 @@ def _age(age_s: float | None) -> str:
 
 def _age_style(age_s: float | None) -> str:
     return "bold red" if age_s is not None and age_s > 0.5 else ""
+
+
+def _rate(rate_hz: float | None) -> str:
+    """Motion capture frames/s over the last second (a dash before a frame, and in replay:
+    the station record carries no rate)."""
+    return DASH if rate_hz is None else f"{rate_hz:.0f} Hz"
+
+
+def _rate_style(rate_hz: float | None, age_s: float | None) -> str:
+    # a frame seen once but none in the last second: as loud as a stale age
+    return "bold red" if rate_hz is not None and rate_hz <= 0.0 else _age_style(age_s)
 
 
 def flight_text(v: VehicleView) -> Text:
@@ -271,7 +290,9 @@ class VehiclePanel(Vertical):
             link = self.query_one(".link", Section)
         except NoMatches:  # not composed yet (a snapshot raced the mount): on_mount shows it
             return
-        link.show(link_text(v.link, v.telemetry_age_s, v.mocap_age_s))
+        link.show(
+            link_text(v.link, v.telemetry_age_s, v.mocap_age_s, mocap_rate_hz=v.mocap_rate_hz)
+        )
         self.query_one(".vehicle", Section).show(vehicle_text(v))
         self.query_one(".flight", Section).show(flight_text(v))
         fs = (v.failsafe or "NONE").upper()
