@@ -19,8 +19,12 @@ FLIGHT_ELF = FIRMWARE / "build" / "avr" / "quadlink_apm.elf"
 TEST_ELF = FIRMWARE / "build" / "avr-hil" / "quadlink_apm.elf"
 
 
-def make(*args: str, firmware: Path = FIRMWARE) -> None:
-    """``make -C firmware ARGS`` under the file lock; HarnessBuildError with make's output."""
+def make(
+    *args: str, firmware: Path = FIRMWARE, check: bool = True
+) -> subprocess.CompletedProcess[str]:
+    """``make -C firmware ARGS`` under the build tree's file lock (pytest-xdist workers and the
+    host library's builds, `qlcore.lib.make`, share it); HarnessBuildError with make's output
+    when it fails and `check`."""
     lock = firmware / "build" / ".make.lock"
     lock.parent.mkdir(parents=True, exist_ok=True)
     with open(lock, "w") as fh:
@@ -32,10 +36,11 @@ def make(*args: str, firmware: Path = FIRMWARE) -> None:
             env={**os.environ, "MAKEFLAGS": ""},
             timeout=900,
         )
-    if r.returncode != 0:
+    if check and r.returncode != 0:
         raise HarnessBuildError(
             f"make {' '.join(args)} failed:\n{r.stdout[-4000:]}\n{r.stderr[-4000:]}"
         )
+    return r
 
 
 def build_lib() -> Path:

@@ -9,8 +9,6 @@ process-wide instance the wrappers use.
 from __future__ import annotations
 
 import ctypes as ct
-import fcntl
-import os
 import subprocess
 from collections.abc import Sequence
 from pathlib import Path
@@ -26,21 +24,15 @@ _I32P = ct.POINTER(ct.c_int32)
 
 
 def make(*args: str, check: bool = True) -> subprocess.CompletedProcess[str]:
-    """``make -C firmware ARGS`` under a file lock: pytest-xdist workers share the build tree."""
-    lock = FIRMWARE / "build" / ".make.lock"
-    lock.parent.mkdir(parents=True, exist_ok=True)
-    with open(lock, "w") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        r = subprocess.run(
-            ["make", "-C", str(FIRMWARE), f"-j{os.cpu_count() or 2}", *args],
-            capture_output=True,
-            text=True,
-            env={**os.environ, "MAKEFLAGS": ""},
-            timeout=600,
-        )
-    if check and r.returncode != 0:
-        raise RuntimeError(f"make {' '.join(args)} failed:\n{r.stdout[-4000:]}\n{r.stderr[-4000:]}")
-    return r
+    """``make -C firmware ARGS`` under the build tree's file lock (one implementation, the board
+    emulator's: `firmware_emu.hil.build.make`); RuntimeError with make's output on failure."""
+    from firmware_emu.hil.build import make as locked_make
+    from firmware_emu.hil.errors import HarnessBuildError
+
+    try:
+        return locked_make(*args, firmware=FIRMWARE, check=check)
+    except HarnessBuildError as e:
+        raise RuntimeError(str(e)) from None
 
 
 def build() -> Path:

@@ -43,6 +43,7 @@ from groundstation.protocol.messages import (
     Telemetry,
     VehicleMode,
 )
+from tests.support.hil import difference
 
 TEST_CAL_S = 2.0  # the test ELF's calibration (firmware/Makefile HIL_TEST_CAL_S)
 
@@ -210,28 +211,6 @@ def _twin_and_elf_hover(elf: Path, seed: int) -> tuple[object, object]:
     return twin, chip
 
 
-def _difference(twin: object, chip: object) -> dict[str, float]:
-    """RMS and max position [m] and attitude [deg] difference over the flight, on the twin's
-    flight-time samples (the chip's interpolated onto them)."""
-    a = twin.recording.vehicles["quad1"]  # type: ignore[attr-defined]
-    b = chip.recording.vehicles["quad1"]  # type: ignore[attr-defined]
-    ta, tb = np.asarray(a.t), np.asarray(b.t)
-    ya, yb = np.asarray(a.state), np.asarray(b.state)
-    keep = (ta >= max(ta[0], tb[0])) & (ta <= min(ta[-1], tb[-1]))
-    ta, ya = ta[keep], ya[keep]
-    yb = np.column_stack([np.interp(ta, tb, yb[:, i]) for i in range(12)])
-    dp = np.linalg.norm(ya[:, 0:3] - yb[:, 0:3], axis=1)
-    da = np.degrees(np.abs(ya[:, 6:8] - yb[:, 6:8])).max(axis=1)  # roll, pitch
-    dpsi = np.degrees(np.abs(np.angle(np.exp(1j * (ya[:, 8] - yb[:, 8])))))
-    return {
-        "pos_rms_m": float(np.sqrt(np.mean(dp**2))),
-        "pos_max_m": float(dp.max()),
-        "att_rms_deg": float(np.sqrt(np.mean(da**2))),
-        "att_max_deg": float(da.max()),
-        "yaw_max_deg": float(dpsi.max()),
-    }
-
-
 @pytest.mark.slow
 def test_lockstep_hover_by_the_elf_passes_the_twins_criteria_and_tracks_the_twin(
     test_elf: Path,
@@ -240,7 +219,7 @@ def test_lockstep_hover_by_the_elf_passes_the_twins_criteria_and_tracks_the_twin
     print("\n" + chip.result.report())  # type: ignore[attr-defined]
     assert twin.result.passed  # type: ignore[attr-defined]
     assert chip.result.passed, chip.result.report()  # type: ignore[attr-defined]
-    d = _difference(twin, chip)
+    d = difference(twin, chip)
     print("ELF vs twin, hover seed 3: " + ", ".join(f"{k} {v:.4f}" for k, v in d.items()))
     # Measured (seed 3): position RMS 0.0155 m, max 0.019 m; roll/pitch RMS 0.11 deg, max
     # 0.30 deg; bounds ~3x that. The difference is mostly a steady 1.5-2 cm offset: the ELF's
