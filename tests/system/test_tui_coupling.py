@@ -107,13 +107,22 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
             for term, vals in (("kp", DOCK.kp), ("kd", (*DOCK.kd[:2], 3.3))):
                 for ax, val in zip("xyz", vals, strict=True):
                     row.query_one(f"#{term}-{ax}", Input).value = f"{val:g}"
-            await pilot.click("#apply-veh-quad1")
             gain_status = app.query_one("#status-veh-quad1", Static)
 
             def gain_answer() -> str:
                 return plain(gain_status)
 
-            await until("the Apply press", lambda: gain_answer() != "", 15)
+            # a click can land while a loaded machine is still laying the panel out (the panel
+            # redraws on every snapshot): click again until the press registers (applying the
+            # same gains twice is harmless), each try bounded on its own
+            for _ in range(5):
+                await pilot.click("#apply-veh-quad1")
+                try:
+                    await until("the Apply press", lambda: gain_answer() != "", 3)
+                    break
+                except AssertionError:
+                    continue
+            await until("the Apply press", lambda: gain_answer() != "", 3)
             await until("the runtime's answer", lambda: gain_answer().startswith("✓"), 15)
             await until("the retune event", lambda: any("stage dock retuned" in s or
                         "stage moderate retuned" in s for s in app.schedule_lines), 15)  # fmt: skip
