@@ -3,25 +3,14 @@
 from __future__ import annotations
 
 import pytest
-from textual.pilot import Pilot
 
 from groundstation.tui.app import QuadlinkApp
 from groundstation.tui.scripted import ScriptedClient, link, snapshot, view
 from groundstation.tui.widgets.fmt import DASH
 from groundstation.tui.widgets.vehicle_panel import link_text
-from tests.support.tui import screen_text
+from tests.support.tui import screen_text, settle
 
 SIZE = (120, 40)
-
-
-async def settle(pilot: Pilot[None], s: float = 0.15) -> None:
-    app = pilot.app
-    assert isinstance(app, QuadlinkApp) and isinstance(app.client, ScriptedClient)
-    for _ in range(100):
-        if not app.client.queue and app.snapshot is not None:
-            break
-        await pilot.pause(0.05)
-    await pilot.pause(s)
 
 
 @pytest.mark.asyncio

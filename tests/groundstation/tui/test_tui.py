@@ -32,7 +32,7 @@ from groundstation.tui.scripted import ScriptedClient, link, snapshot, view
 from groundstation.tui.widgets.plots import BrailleChart
 from groundstation.tui.widgets.setpoint import SetpointEntry
 from groundstation.tui.widgets.vehicle_panel import vehicle_text
-from tests.support.tui import screen_text
+from tests.support.tui import screen_text, settle
 
 pytestmark = pytest.mark.asyncio
 SIZE = (120, 40)
@@ -40,17 +40,6 @@ SIZE = (120, 40)
 
 def two(t: float = 1.0, **kw1: object) -> Snapshot:
     return snapshot(t, view("quad1", **kw1), view("quad2", link=link(url="/dev/pts/8")))
-
-
-async def settle(pilot: Pilot[None], s: float = 0.15) -> None:
-    """Let the poll timer hand every queued item to the app, then let it draw."""
-    app = pilot.app
-    assert isinstance(app, QuadlinkApp) and isinstance(app.client, ScriptedClient)
-    for _ in range(100):
-        if not app.client.queue and app.snapshot is not None:
-            break
-        await pilot.pause(0.05)
-    await pilot.pause(s)
 
 
 def entry(app: QuadlinkApp, vehicle: str) -> SetpointEntry:
