@@ -10,7 +10,8 @@ firmware's own header. Errors: `HilError` (errors.py).
 from __future__ import annotations
 
 from firmware_emu.hil.board import APM26, BoardMap, EscOutput, McuMap, Pin
-from firmware_emu.hil.chip import Chip, check_elf
+from firmware_emu.hil.chip import Chip
+from firmware_emu.hil.elf import check_elf
 from firmware_emu.hil.errors import FirmwareImageError, HarnessBuildError, HilError
 
 __all__ = [

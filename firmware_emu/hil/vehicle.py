@@ -273,7 +273,7 @@ def check_elf(elf: Path) -> None:
     """Refuse (`HilError`, a message for the operator) an ELF the chip cannot run, and a
     harness that cannot be built, before anything starts."""
     from firmware_emu.hil.build import build_lib
-    from firmware_emu.hil.chip import check_elf as check_image
+    from firmware_emu.hil.elf import check_elf as check_image
 
     check_image(Path(elf))
     build_lib()

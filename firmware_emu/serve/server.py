@@ -41,7 +41,8 @@ from firmware_emu.scenarios import get_scenario
 from firmware_emu.serve.log import ServeLog
 from firmware_emu.serve.ports import Port, StopFlag, loop_report
 from firmware_emu.sim.coupling import world_coupling
-from firmware_emu.sim.world import Onboard, OnboardFactory, VehicleComms, World, WorldConfig
+from firmware_emu.sim.onboard import Onboard, OnboardFactory, VehicleComms
+from firmware_emu.sim.world import World, WorldConfig
 from groundstation.mocap.mavlink import MocapEncoder
 from groundstation.protocol.messages import ResetCause
 from groundstation.runtime.loop import EMULATOR_RT_PRIORITY, apply_scheduling

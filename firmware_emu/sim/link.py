@@ -21,7 +21,7 @@ from firmware_emu.autopilot.autopilot import Autopilot
 from firmware_emu.autopilot.comms import Firmware, FirmwareConfig
 from firmware_emu.link.model import LinkModel
 from firmware_emu.link.setup import LinkSetup
-from firmware_emu.sim.world import Onboard, VehicleComms
+from firmware_emu.sim.onboard import Onboard, VehicleComms
 from groundstation.protocol.codecs import codec_for
 from groundstation.protocol.messages import Command, CommandAck, Setpoint, Telemetry
 

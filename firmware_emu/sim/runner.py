@@ -27,8 +27,9 @@ from firmware_emu.scenarios.base import Recording, ScenarioResult, ScenarioSpec,
 from firmware_emu.sim.coupling import coupling_plan, station_config, world_coupling
 from firmware_emu.sim.link import LockstepLink
 from firmware_emu.sim.log import SimLog
+from firmware_emu.sim.onboard import OnboardFactory
 from firmware_emu.sim.overrides import autopilot_params_with
-from firmware_emu.sim.world import OnboardFactory, World, WorldConfig
+from firmware_emu.sim.world import World, WorldConfig
 from groundstation.control.highlevel import HLParams
 from groundstation.control.limits import Limits
 from groundstation.control.pd import PDGains
