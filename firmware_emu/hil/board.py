@@ -7,7 +7,7 @@ a signal on the wrong pin, the emulated board does not follow it, and the flight
 - [M2560] Atmel ATmega640/1280/2560 datasheet, doc2549, section "Register Summary" (I/O and
   extended I/O addresses), "Alternate Port Functions" (OCnx pins), "MCUSR", "USART", "SPI".
 - [MPU] InvenSense MPU-6000/6050 Product Specification PS-MPU-6000A-00 rev 3.4 and Register
-  Map RM-MPU-6000A-00 rev 4.2 (the model's registers are in firmware/hil/qlhil.c).
+  Map RM-MPU-6000A-00 rev 4.2 (the model's registers are in firmware/hil/mpu6000.c).
 - [HAL] ArduPilot's APM2 HAL, libraries/AP_HAL_AVR: ``SPIDevices_APM2.cpp`` (MPU-6000 CS on
   PB0 "D53", MS5611 CS PG1 "D40", dataflash on USART3-SPI CS PA6 "D28"),
   ``AP_InertialSensor_MPU6000.cpp`` (data-ready on INT6 = PE6), ``RCOutput_APM2.cpp``

@@ -3,7 +3,7 @@
 `Chip` loads ``libqlhil.so`` (firmware/hil/, built on demand) through ctypes. The board is
 `board.APM26` unless told otherwise; nothing here reads the firmware's own pin header.
 
-What the emulated board does (firmware/hil/qlhil.c has the details):
+What the emulated board does (firmware/hil/: mpu6000.c, spi.c, esc.c, uart.c, qlhil.c):
 
 - **MPU-6000 on SPI0** (CS, DRDY from `BoardMap`): the datasheet's register file and reset
   values, WHO_AM_I 0x68, PWR_MGMT_1 device reset and sleep (asleep: no samples, data registers
