@@ -29,6 +29,9 @@
 #define QL_PROTOCOL QL_PROTO_V2
 #endif
 #define EST_TAU_S 1.0f
+#ifndef EST_TAU_FLIGHT_S
+#define EST_TAU_FLIGHT_S 0.0f /* none: measured best (point-to-point on the ELF, seed 3: steady error 2.1 cm with none, 3.6 cm at 20 s, 4.2 cm at 10 s) */
+#endif
 
 static const QlParams kParams = QL_PARAMS_HORC250;
 static QlFirmware fw;
@@ -59,7 +62,7 @@ void setup() {
     board_init();
     esc_init(kParams.pulse_off_us);
     imu_ok = mpu_init();
-    ql_est_init(&est, EST_TAU_S);
+    ql_est_init(&est, EST_TAU_S, EST_TAU_FLIGHT_S);
     t_prev = micros();
     ql_fw_init(&fw, &kParams, QL_PROTOCOL, t_prev, 10.0f, 1.0f, XBEE_BAUD, 3.0f);
     /* telemetry tells the ground why this boot happened (watchdog, brown-out, reset pin) */
@@ -83,6 +86,9 @@ void loop() {
         int16_t raw[7];
         mpu_read(raw);
         est.integrate_yaw = !fw.ap.has_yaw_t; /* the autopilot ignores it after the first setpoint */
+        /* armed: gyro-only with the calibrated biases (thrust's specific force has no tilt) */
+        bool flying = fw.ap.mode == QL_MODE_ARMED;
+        if (flying != est.in_flight) ql_est_set_flight(&est, flying, fw.ap.cal.gyro_biases);
         ql_est_update(&est, raw, dt, &s);
     }
 

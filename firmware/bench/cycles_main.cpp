@@ -106,7 +106,7 @@ int main(void) {
     /* calibrate quickly (same code path, short window), then arm */
     params.calibration_delay_s = 0.02f;
     params.calibration_window_s = 0.02f;
-    ql_est_init(&est, 1.0f);
+    ql_est_init(&est, 1.0f, 0.0f);
     uint32_t t = 1000u;
     ql_fw_init(&fw, &params, QL_PROTO_V2, t, 10.0f, 1.0f, 19200u, 3.0f);
     int16_t raw[7] = {0, 0, 4096, 0, 0, 0, 0};

@@ -16,16 +16,32 @@ static float atan2_fast(float y, float x) {
     return y < 0.0f ? -a : a;
 }
 
-void ql_est_init(QlEstimator* e, float tau_s) {
+void ql_est_init(QlEstimator* e, float tau_s, float tau_flight_s) {
     e->v[0] = e->v[1] = 0.0f;
     e->v[2] = 1.0f;
     e->yaw = 0.0f;
     e->tau_s = tau_s;
+    e->tau_flight_s = tau_flight_s;
     e->started = false;
     e->integrate_yaw = true;
+    e->in_flight = false;
+    for (uint8_t i = 0; i < 3; i++) e->gyro_bias_lsb[i] = 0.0f, e->still_sum[i] = 0;
+    e->still_n = 0;
     e->dt_cached = -1.0f;
-    e->keep = 1.0f;
-    e->ka = e->kg_dt = 0.0f;
+    e->keep[0] = e->keep[1] = 1.0f;
+    e->ka[0] = e->ka[1] = e->kg_dt = 0.0f;
+}
+
+void ql_est_set_flight(QlEstimator* e, bool in_flight, const float gyro_bias_rad_s[3]) {
+    e->in_flight = in_flight;
+    const float per = 1.0f / QL_MPU_GYRO_RAD_S_PER_LSB;
+    bool own = e->still_n >= QL_EST_STILL_MIN_N;
+    for (uint8_t i = 0; i < 3; i++) {
+        float b = own ? (float)e->still_sum[i] / (float)e->still_n : gyro_bias_rad_s[i] * per;
+        e->gyro_bias_lsb[i] = in_flight ? b : 0.0f;
+        e->still_sum[i] = 0;
+    }
+    e->still_n = 0;
 }
 
 void ql_est_update(QlEstimator* e, const int16_t raw[7], float dt, QlImuSample* out) {
@@ -34,15 +50,27 @@ void ql_est_update(QlEstimator* e, const int16_t raw[7], float dt, QlImuSample* 
     /* FRD: x = sensor y, y = sensor x, z = -sensor z */
     float f0 = (float)raw[1], f1 = (float)raw[0], f2 = -(float)raw[2];  /* [LSB] */
     float w0 = (float)raw[5], w1 = (float)raw[4], w2 = -(float)raw[6];  /* [LSB] */
+    if (!e->in_flight) {
+        int16_t g0 = raw[5], g1 = raw[4], g2 = (int16_t)-raw[6];
+        const int16_t s = QL_EST_STILL_LSB;
+        if (g0 < s && g0 > -s && g1 < s && g1 > -s && g2 < s && g2 > -s) {
+            e->still_sum[0] += g0, e->still_sum[1] += g1, e->still_sum[2] += g2;
+            e->still_n++;
+        }
+    }
     if (dt != e->dt_cached) { /* the loop's dt rarely changes: cache the gains */
-        float k = dt / (e->tau_s + dt);
+        for (uint8_t i = 0; i < 2; i++) { /* [0] on the ground, [1] in flight */
+            float tau = i ? e->tau_flight_s : e->tau_s;
+            float k = tau > 0.0f ? dt / (tau + dt) : 0.0f;
+            e->keep[i] = 1.0f - k;
+            e->ka[i] = k * (-1.0f / g);
+        }
         e->dt_cached = dt;
-        e->keep = 1.0f - k;
-        e->ka = k * (-1.0f / g);
         e->kg_dt = kg * dt;
     }
     float ff = f0 * f0 + f1 * f1 + f2 * f2;
-    bool usable = ff > 0.64f * g * g && ff < 1.44f * g * g; /* 0.8 g .. 1.2 g */
+    const uint8_t m = e->in_flight ? 1 : 0;
+    bool usable = e->ka[m] != 0.0f && ff > 0.64f * g * g && ff < 1.44f * g * g; /* 0.8 g .. 1.2 g */
     if (!e->started) {
         e->started = true;
         if (usable) {
@@ -50,12 +78,13 @@ void ql_est_update(QlEstimator* e, const int16_t raw[7], float dt, QlImuSample* 
             v[0] = f0 * k, v[1] = f1 * k, v[2] = f2 * k;
         }
     } else {
-        float wx = w0 * e->kg_dt, wy = w1 * e->kg_dt, wz = w2 * e->kg_dt; /* [rad] */
+        const float* b = e->gyro_bias_lsb; /* zero on the ground */
+        float wx = (w0 - b[0]) * e->kg_dt, wy = (w1 - b[1]) * e->kg_dt, wz = (w2 - b[2]) * e->kg_dt; /* [rad] */
         float nx = v[0] + (v[1] * wz - v[2] * wy);
         float ny = v[1] + (v[2] * wx - v[0] * wz);
         float nz = v[2] + (v[0] * wy - v[1] * wx);
         if (usable) { /* v <- (1 - k) v + k (-f / g) */
-            float keep = e->keep, ka = e->ka;
+            float keep = e->keep[m], ka = e->ka[m];
             nx = nx * keep + f0 * ka;
             ny = ny * keep + f1 * ka;
             nz = nz * keep + f2 * ka;

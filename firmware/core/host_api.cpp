@@ -160,7 +160,7 @@ EXPORT void ql_host_ap_command(QlFirmware* fw, uint32_t t_us, int kind, uint8_t*
 }
 
 /* ---------------------------------------------------------------- estimator */
-EXPORT void ql_host_est_init(QlEstimator* e, float tau) { ql_est_init(e, tau); }
+EXPORT void ql_host_est_init(QlEstimator* e, float tau, float tau_flight) { ql_est_init(e, tau, tau_flight); }
 /* out: roll, pitch, yaw, p, q, r, sin_roll, cos_roll, sin_pitch, cos_pitch */
 EXPORT void ql_host_est_update(QlEstimator* e, const int16_t* raw7, float dt, float* out10) {
     QlImuSample s;
@@ -169,3 +169,4 @@ EXPORT void ql_host_est_update(QlEstimator* e, const int16_t* raw7, float dt, fl
     memcpy(out10, v, sizeof v);
 }
 EXPORT void ql_host_est_set_integrate_yaw(QlEstimator* e, int on) { e->integrate_yaw = on != 0; }
+EXPORT void ql_host_est_set_flight(QlEstimator* e, int on, const float* bias3) { ql_est_set_flight(e, on != 0, bias3); }

@@ -23,6 +23,7 @@ class RuntimeSettings:
     command_tries: int = 4  # give up (and say so) after this many sends
     reconnect_s: float = 0.5  # between attempts to reopen a lost port
     mocap_timeout_s: float = 0.3  # older motion capture: stop sending set points in flight
+    link_timeout_s: float = 0.3  # no good frame for this long on an open port: link lost
     disarm_on_landed: bool = True  # send DISARM when a landing completes
     airborne_m: float = 0.15  # above this height a vehicle counts as flying (idle refused)
     reach_tolerance_m: float = 0.15  # "reached" in flight scripts and the UI

@@ -111,3 +111,99 @@ def test_the_polynomial_atan2_is_within_2e_5_rad_everywhere() -> None:
             abs(out[1] - math.atan2(fx, math.hypot(fy, fz))),
         )
     assert worst < 2e-5
+
+
+def thrust_words(rates_frd: tuple[float, float, float] = (0, 0, 0)) -> list[int]:
+    """A multirotor's accelerometer in flight: the thrust's specific force (1 g here) along
+    body -z whatever the tilt, as firmware_emu/hil/imu.py makes it from the world."""
+    return raw_words(0.0, 0.0, rates_frd)
+
+
+def _bank(est: qlcore.Estimator, roll: float, steps: int = 100) -> tuple[float, ...]:
+    """Roll to ``roll`` in ``steps`` samples, the accelerometer reading thrust only."""
+    rate = roll / (steps * DT)
+    out: tuple[float, ...] = ()
+    for _ in range(steps):
+        out = est.update(thrust_words((rate, 0.0, 0.0)), DT)
+    return out
+
+
+def test_in_flight_a_held_bank_is_not_pulled_towards_level_by_the_thrust() -> None:
+    # The finding of the ELF under simavr: on the ground (tau 1 s) the thrust's specific force
+    # pulls a held 10 deg bank towards level (telemetry 0.8 x truth in point-to-point legs).
+    roll = 10 * DEG
+    ground, flight = qlcore.Estimator(1.0), qlcore.Estimator(1.0)
+    for est in (ground, flight):
+        est.update(raw_words(0.0, 0.0), DT)
+    flight.set_flight(True)
+    _bank(ground, roll), _bank(flight, roll)
+    for _ in range(400):  # hold the bank for 2 s
+        g_out = ground.update(thrust_words(), DT)
+        f_out = flight.update(thrust_words(), DT)
+    assert g_out[0] < 0.3 * roll  # the ground filter has mostly levelled a real bank
+    assert f_out[0] == pytest.approx(roll, abs=0.05 * DEG)
+
+
+def test_in_flight_the_calibrated_gyro_bias_is_subtracted() -> None:
+    # rad/s, the IMU model's range, whole LSBs (the calibration's mean of noisy words resolves
+    # sub-LSB biases; a noiseless word cannot)
+    bias = tuple(n / LSB_PER_RAD_S for n in (9, -7, 4))
+    est = qlcore.Estimator(1.0)
+    est.update(raw_words(0.0, 0.0, bias), DT)
+    est.set_flight(True, bias)
+    for _ in range(2000):  # 10 s still, gyros reading only their bias
+        out = est.update(raw_words(0.0, 0.0, bias), DT)
+    assert abs(out[0]) < 0.01 * DEG and abs(out[1]) < 0.01 * DEG
+    drifting = qlcore.Estimator(1.0)
+    drifting.update(raw_words(0.0, 0.0, bias), DT)
+    drifting.set_flight(True)  # no bias given: gyro-only integrates it (0.1 rad in 10 s)
+    for _ in range(2000):
+        out = drifting.update(raw_words(0.0, 0.0, bias), DT)
+    assert out[0] == pytest.approx(bias[0] * 10.0, rel=0.05)
+
+
+def test_on_landing_the_accelerometer_levels_it_again_with_tau() -> None:
+    est = qlcore.Estimator(1.0)
+    est.update(raw_words(0.0, 0.0), DT)
+    est.set_flight(True)
+    for _ in range(400):  # 2 s of a 0.01 rad/s drift in flight (bias not given)
+        out = est.update(thrust_words((0.01, 0.0, 0.0)), DT)
+    assert out[0] == pytest.approx(0.02, rel=0.05)
+    est.set_flight(False)
+    for _ in range(200):  # 1 s = tau on the ground, still and level
+        out = est.update(raw_words(0.0, 0.0), DT)
+    assert out[0] == pytest.approx(0.02 * math.exp(-1.0), rel=0.05)
+
+
+def test_in_flight_an_optional_slow_correction_still_levels_over_its_tau() -> None:
+    est = qlcore.Estimator(1.0, tau_flight_s=20.0)
+    est.update(raw_words(0.0, 0.0), DT)
+    est.set_flight(True)
+    _bank(est, 10 * DEG)
+    for _ in range(int(20.0 / DT)):  # one tau_flight of a held bank
+        out = est.update(thrust_words(), DT)
+    assert out[0] == pytest.approx(10 * DEG * math.exp(-1.0), rel=0.05)
+
+
+def test_in_flight_the_bias_is_the_mean_of_the_still_samples_before_arming() -> None:
+    # The calibration's window is 1 s (200 samples: 3.5e-4 rad/s left of the noise, 1.2 deg a
+    # minute of drift on the flight ELF); the estimator averages every still sample since boot.
+    rng = np.random.default_rng(3)
+    bias = np.array([-0.0077, -0.0021, 0.0003])  # rad/s, FRD (the IMU model's seed 3)
+    noise = 0.005  # rad/s rms per axis, the IMU model's
+
+    def noisy() -> list[int]:
+        return raw_words(0.0, 0.0, tuple(bias + rng.normal(0.0, noise, 3)))
+
+    est = qlcore.Estimator(1.0)
+    for k in range(8000):  # 40 s on the ground, still; one shake of the table (excluded)
+        rates = (0.5, 0.0, 0.0) if 3000 <= k < 3100 else (0.0, 0.0, 0.0)
+        w = raw_words(0.0, 0.0, tuple(bias + np.array(rates) + rng.normal(0.0, noise, 3)))
+        est.update(w if rates[0] else noisy(), DT)
+    out = est.update(noisy(), DT)
+    r0, p0 = out[0], out[1]
+    est.set_flight(True, (0.0, 0.0, 0.0))  # a useless calibration: the still mean wins
+    for _ in range(12000):  # 60 s
+        out = est.update(noisy(), DT)
+    # residual ~ noise / sqrt(7,900) = 5.6e-5 rad/s: 3.4 mrad in 60 s at one sigma
+    assert abs(out[0] - r0) < 0.012 and abs(out[1] - p0) < 0.012

@@ -59,10 +59,11 @@ def short_calibration(spec: Any, calibration_s: float = TEST_CAL_S) -> Any:
 
 
 def fly_twin_and_elf(
-    spec: Any, elf: Path, seed: int, **config: Any
+    spec: Any, elf: Path, seed: int, *, calibration_delay_s: float = TEST_CAL_S, **config: Any
 ) -> tuple[Any, Any, float, float]:
     """The same scenario and seed flown by the twin and by the ELF (one chip per vehicle, in
-    parallel threads when there are several): (twin run, ELF run, twin wall s, ELF wall s)."""
+    parallel threads when there are several): (twin run, ELF run, twin wall s, ELF wall s).
+    ``calibration_delay_s``: the ELF's (the test ELF's by default; 40 s for the flight ELF)."""
     from firmware_emu.hil.vehicle import chip_onboard
     from firmware_emu.sim.runner import SimConfig, run_scenario
 
@@ -70,7 +71,9 @@ def fly_twin_and_elf(
     t0 = time.monotonic()
     twin = run_scenario(spec, cfg)
     t1 = time.monotonic()
-    onboard = chip_onboard(elf, threaded=len(spec.vehicles) > 1, calibration_delay_s=TEST_CAL_S)
+    onboard = chip_onboard(
+        elf, threaded=len(spec.vehicles) > 1, calibration_delay_s=calibration_delay_s
+    )
     chip = run_scenario(spec, cfg, onboard=onboard)
     t2 = time.monotonic()
     return twin, chip, t1 - t0, t2 - t1

@@ -53,10 +53,10 @@ class Controller:
 class Estimator:
     """The C attitude estimator fed with raw MPU-6000 words (sensor frame)."""
 
-    def __init__(self, tau_s: float = 1.0) -> None:
+    def __init__(self, tau_s: float = 1.0, tau_flight_s: float = 0.0) -> None:
         self.c = core()
         self.buf = self.c.alloc(7)
-        self.c.lib.ql_host_est_init(self.buf, tau_s)
+        self.c.lib.ql_host_est_init(self.buf, tau_s, tau_flight_s)
         self._out = (ct.c_float * 10)()
 
     def update(self, raw7: Sequence[int], dt: float) -> tuple[float, ...]:
@@ -67,3 +67,8 @@ class Estimator:
 
     def integrate_yaw(self, on: bool) -> None:
         self.c.lib.ql_host_est_set_integrate_yaw(self.buf, int(on))
+
+    def set_flight(self, on: bool, gyro_bias_rad_s: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        """Armed (``on``): gyro-only, less the calibrated biases (FRD, rad/s)."""
+        b = (ct.c_float * 3)(*(float(x) for x in gyro_bias_rad_s))
+        self.c.lib.ql_host_est_set_flight(self.buf, int(on), b)

@@ -96,9 +96,10 @@ class Core:
             "ql_host_fw_calibration": (None, [ct.c_void_p, _FP, _FP, ct.POINTER(ct.c_uint32)]),
             "ql_host_ap_setpoint": (None, [ct.c_void_p, ct.c_uint32, _FP, ct.c_int]),
             "ql_host_ap_command": (None, [ct.c_void_p, ct.c_uint32, ct.c_int, _U8P]),
-            "ql_host_est_init": (None, [ct.c_void_p, ct.c_float]),
+            "ql_host_est_init": (None, [ct.c_void_p, ct.c_float, ct.c_float]),
             "ql_host_est_update": (None, [ct.c_void_p, ct.POINTER(ct.c_int16), ct.c_float, _FP]),
             "ql_host_est_set_integrate_yaw": (None, [ct.c_void_p, ct.c_int]),
+            "ql_host_est_set_flight": (None, [ct.c_void_p, ct.c_int, _FP]),
         }
         for name, (res, args) in sig.items():
             fn = getattr(lib, name)

@@ -1,26 +1,29 @@
-"""The thesis's flights in lockstep, flown by the test ELF under simavr against the firmware twin
-on the same seed (one chip per vehicle): `point-to-point` (one ELF), `two-vehicles` and
-`static-coupling` (two ELFs, one thread each). Every run prints its criteria, twin and ELF side
-by side, and the ELF's trajectory against the twin's (RMS and max position and attitude
+"""The thesis's flights in lockstep, flown by ELFs under simavr against the firmware twin on
+the same seed (one chip per vehicle): `point-to-point` (one ELF) and `two-vehicles` (two ELFs,
+one thread each) by the flight ELF exactly as flashed (the thesis's 40 s calibration, twin
+alike), `static-coupling` by two test ELFs (2 s calibration, `short_calibration(spec)` for the
+twin: the IMU bias settling in proportion). Every run prints its criteria, twin and ELF side by
+side, and the ELF's trajectory against the twin's (RMS and max position and attitude
 difference); the criteria are the scenario's own (firmware_emu/scenarios/), never loosened.
 
-Twin and ELF fly `tests.support.hil.short_calibration(spec)`: the test ELF's 2 s calibration for
-both, the IMU bias settling in proportion (as test_vehicle.py's hover does).
+Finding, fixed in firmware/core/estimator (test_firmware_estimator.py has the tests that fail
+before the fix): the complementary filter pulled the tilt towards the accelerometer's -f/g in
+flight, but a multirotor's accelerometer reads the thrust's specific force, along body z
+whatever the tilt (firmware_emu/hil/imu.py models exactly that). During a leg the estimate
+shrank towards level (telemetry attitude / truth = 0.80 at tilts over 3 deg) and the ELF failed
+the step criteria the twin passes (overshoot 29-35 % vs 25 %, settling 7.7-7.9 s vs 6 s). Now
+the estimator is gyro-only while armed, less gyro biases averaged over the still samples on the
+ground. With the test ELF's 2 s on the ground those biases are 4.5x noisier than after the
+thesis's 40 s (point-to-point seed 3: steady error 3.6 cm vs the 3 cm limit; 1.6 cm with the
+flight ELF), so the step criteria are flown by the flight ELF.
 
-Finding (measured, seed 3): the ELF fails the step criteria of `point-to-point` and
-`two-vehicles` that the twin passes (overshoot 29-35 % vs the limit 25 %, settling 7.7-7.9 s vs
-6 s, steady error 6.6-10.8 cm vs 3 cm), while `hover` and `static-coupling` pass. The cause is
-the firmware's attitude estimator, not timing or the harness: its complementary filter
-(core/estimator.h, tau = 1 s) pulls the tilt towards the accelerometer's -f/g whenever |f| is
-within 0.8-1.2 g, but in flight a multirotor's accelerometer reads the thrust's specific force,
-along body z whatever the tilt (firmware_emu/hil/imu.py models exactly that): during a leg the
-estimate shrinks towards level (telemetry attitude / truth = 0.80 at tilts over 3 deg), the
-vehicle tilts further than the ground station asked, overshoots, and the estimate's error
-decays only with tau. The twin's IMU model hands out truth + bias + noise, which no real
-estimator sees. Shown by a counterfactual: the same ELF fed a gravity-only accelerometer passes
-point-to-point (overshoot 11.1 %, settling 3.23 s, steady 1.3 cm) and tracks the twin to 1.6 cm
-RMS. Those ELF criteria are `xfail(strict=True)`: they turn into failures once the firmware's
-estimator is fixed, so that this file is updated then.
+What is left between ELF and twin (seed 3): 1.5-1.7 cm RMS, under 3 cm max of position and
+0.15 deg RMS of roll/pitch. Timing: the ELF arms ~0.3 s later (setup()'s MPU delays, 10 Hz
+telemetry), so the comparison is on flight time, and its loop samples the IMU at the MPU's
+data-ready, not at the period's start. Estimator: the twin's IMU model hands the autopilot
+truth + bias + noise; the ELF's filter integrates the gyros (0.2 deg/min of drift from the
+residual bias), which is most of the steady-error difference (1.2-1.6 cm vs 0.15-0.28 cm).
+Float rounding: the AVR's float32 against the twin's float64, below the others.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ import pytest
 from tests.support.hil import (
     criteria_table,
     difference,
+    flight_elf,
     fly_twin_and_elf,
     short_cal_elf,
     short_calibration,
@@ -42,11 +46,7 @@ from tests.support.hil import (
 pytestmark = pytest.mark.slow
 
 SEED = 3
-ESTIMATOR = (
-    "the firmware's complementary filter (core/estimator.h, tau 1 s) is pulled towards level "
-    "by the thrust's specific force in accelerated flight (see the module docstring); a "
-    "gravity-only accelerometer makes the ELF pass"
-)
+FLIGHT_CAL_S = 40.0  # the flight ELF's calibration delay (the thesis's)
 STEP_CRITERIA = ("max_overshoot_pct", "max_settling_s", "max_steady_error_m")
 
 
@@ -55,11 +55,23 @@ def elf() -> Path:
     return short_cal_elf()
 
 
-def _fly(name: str, elf: Path) -> dict[str, Any]:
+@pytest.fixture(scope="module")
+def flight() -> Path:
+    return flight_elf()
+
+
+def _fly(name: str, elf: Path, *, as_flashed: bool = False) -> dict[str, Any]:
+    """``as_flashed``: the flight ELF and the scenario's own 40 s calibration; else the test
+    ELF and `short_calibration`."""
     from firmware_emu.scenarios import get_scenario
 
-    spec = short_calibration(get_scenario(name))
-    twin, chip, wall_twin, wall_elf = fly_twin_and_elf(spec, elf, SEED)
+    spec = get_scenario(name)
+    if as_flashed:
+        twin, chip, wall_twin, wall_elf = fly_twin_and_elf(
+            spec, elf, SEED, calibration_delay_s=FLIGHT_CAL_S
+        )
+    else:
+        twin, chip, wall_twin, wall_elf = fly_twin_and_elf(short_calibration(spec), elf, SEED)
     table, elf_only = criteria_table(twin, chip)
     diffs = {v: difference(twin, chip, v) for v in chip.recording.vehicles}
     print(
@@ -77,20 +89,20 @@ def _criterion(run: Any, name: str) -> Any:
     return next(c for c in run.result.criteria if c.name == name)
 
 
-# -- point-to-point: one ELF ----------------------------------------------------------------
+# -- point-to-point: one flight ELF ---------------------------------------------------------
 @pytest.fixture(scope="module")
-def p2p(elf: Path) -> Iterator[dict[str, Any]]:
-    yield _fly("point-to-point", elf)
+def p2p(flight: Path) -> Iterator[dict[str, Any]]:
+    yield _fly("point-to-point", flight, as_flashed=True)
 
 
 def test_point_to_point_twin_passes_and_the_elf_tracks_it(p2p: dict[str, Any]) -> None:
     assert p2p["twin"].result.passed, p2p["twin"].result.report()
     d = p2p["diffs"]["quad1"]
-    # Measured (seed 3): position RMS 0.157 m, max 0.471 m; roll/pitch RMS 2.53 deg, max
-    # 6.31 deg; yaw max 0.41 deg. Bounds ~2x. Almost all of it is the estimator's tilt error
-    # during the legs (with a gravity-only accelerometer: 0.016 m RMS, 0.13 deg RMS).
-    assert d["pos_rms_m"] < 0.35 and d["pos_max_m"] < 0.9
-    assert d["att_rms_deg"] < 5.0 and d["att_max_deg"] < 12.0 and d["yaw_max_deg"] < 2.0
+    # Measured (seed 3): position RMS 0.0145 m, max 0.026 m; roll/pitch RMS 0.15 deg, max
+    # 0.78 deg; yaw max 0.22 deg (before the estimator's fix: 0.157 / 0.471 m, 2.53 / 6.31 deg).
+    # Bounds ~2-3x.
+    assert d["pos_rms_m"] < 0.04 and d["pos_max_m"] < 0.08
+    assert d["att_rms_deg"] < 0.4 and d["att_max_deg"] < 2.0 and d["yaw_max_deg"] < 1.0
 
 
 def test_point_to_point_elf_keeps_tilt_and_ground_criteria(p2p: dict[str, Any]) -> None:
@@ -99,17 +111,16 @@ def test_point_to_point_elf_keeps_tilt_and_ground_criteria(p2p: dict[str, Any]) 
         assert _criterion(chip, name).ok, chip.result.report()
 
 
-@pytest.mark.xfail(strict=True, reason=ESTIMATOR)
 def test_point_to_point_elf_passes_the_step_criteria(p2p: dict[str, Any]) -> None:
     chip = p2p["chip"]
     failed = [f"quad1.{c}" for c in STEP_CRITERIA if not _criterion(chip, f"quad1.{c}").ok]
     assert not failed, chip.result.report()
 
 
-# -- two-vehicles: two ELFs ------------------------------------------------------------------
+# -- two-vehicles: two flight ELFs -----------------------------------------------------------
 @pytest.fixture(scope="module")
-def two(elf: Path) -> Iterator[dict[str, Any]]:
-    yield _fly("two-vehicles", elf)
+def two(flight: Path) -> Iterator[dict[str, Any]]:
+    yield _fly("two-vehicles", flight, as_flashed=True)
 
 
 def test_two_vehicles_by_two_elfs_separation_tilt_ground_and_tracking(two: dict[str, Any]) -> None:
@@ -119,16 +130,14 @@ def test_two_vehicles_by_two_elfs_separation_tilt_ground_and_tracking(two: dict[
     for name in ("min_separation_m", "quad1.peak_tilt_deg", "quad2.peak_tilt_deg",
                  "quad1.ground_contact_steps", "quad2.ground_contact_steps"):  # fmt: skip
         assert _criterion(chip, name).ok, chip.result.report()
-    # only the step criteria differ (the estimator, as in point-to-point)
-    assert all(n.split(".", 1)[1] in STEP_CRITERIA for n in two["elf_only"]), two["elf_only"]
-    # Measured (seed 3): quad1 0.127 / 0.321 m, 2.23 / 5.17 deg; quad2 0.132 / 0.356 m,
-    # 2.40 / 6.04 deg (position RMS / max, roll-pitch RMS / max). Bounds ~2x.
+    assert not two["elf_only"], two["elf_only"]
+    # Measured (seed 3): quad1 0.0167 / 0.029 m, 0.16 / 1.08 deg; quad2 0.0140 / 0.025 m,
+    # 0.16 / 1.04 deg (position RMS / max, roll-pitch RMS / max). Bounds ~2-3x.
     for v, d in two["diffs"].items():
-        assert d["pos_rms_m"] < 0.3 and d["pos_max_m"] < 0.75, (v, d)
-        assert d["att_rms_deg"] < 5.0 and d["att_max_deg"] < 12.0, (v, d)
+        assert d["pos_rms_m"] < 0.04 and d["pos_max_m"] < 0.08, (v, d)
+        assert d["att_rms_deg"] < 0.4 and d["att_max_deg"] < 2.5, (v, d)
 
 
-@pytest.mark.xfail(strict=True, reason=ESTIMATOR)
 def test_two_vehicles_elfs_pass_the_step_criteria(two: dict[str, Any]) -> None:
     chip = two["chip"]
     failed = [f"{v}.{c}" for v in ("quad1", "quad2") for c in STEP_CRITERIA
@@ -141,10 +150,13 @@ def test_static_coupling_by_two_elfs_passes_every_criterion(elf: Path) -> None:
     run = _fly("static-coupling", elf)
     twin, chip = run["twin"], run["chip"]
     assert twin.result.passed, twin.result.report()
-    # Measured (seed 3): captured, capture 15.41 s after launch (twin 12.83 s, limit 16 s),
-    # peak tilt 6.0 deg, the stack down (target z 4e-5 m), the chaser 0.15 m above it.
+    # Measured (seed 3): captured 11.53 s after launch (twin 12.83 s, limit 16 s; 15.41 s
+    # before the estimator's fix), peak tilt 5.6 deg, the stack down, the chaser 0.15 m above.
     assert chip.result.passed, chip.result.report()
-    # Position differences are large (up to 0.93 m) only because the ELF docks 2.6 s later:
-    # the two runs are in different phases (approach vs stacked) for those seconds.
+    capture = next(c for c in chip.result.criteria if c.name == "capture_time_s")
+    assert capture.value < 14.0  # 2 s inside the limit (the ELF used to be 0.6 s inside)
+    # Position differences are large (up to 0.59 m) only because the ELF docks 1.3 s earlier:
+    # the two runs are in different phases (approach vs stacked) for those seconds. Roll/pitch
+    # 0.35 deg RMS, 1.85 deg max.
     for v, d in run["diffs"].items():
-        assert d["att_rms_deg"] < 2.0 and d["att_max_deg"] < 5.0, (v, d)
+        assert d["att_rms_deg"] < 1.0 and d["att_max_deg"] < 4.0, (v, d)
