@@ -164,6 +164,7 @@ class StationCore:
         v = self.v[name]
         prev, v.link_state = v.link_state, state
         v.reconnects = reconnects
+        v.watch.reset()
         if state == LOST:
             v.last_error = detail
             v.out.clear()
@@ -206,6 +207,10 @@ class StationCore:
         """Between ticks: resend unacknowledged commands, give up after `command_tries`."""
         s = self.settings
         for v in self.v.values():
+            quiet = v.watch.check(t) if v.connected() else None
+            if quiet is not None:
+                v.last_error = f"no frame for {quiet.quiet_s:.2f} s (port open)"
+                self.journal.event(t, "error", f"{v.name}: link lost ({v.last_error})", v.name)
             for seq, p in list(v.pending.items()):
                 if t - p.sent_t < s.command_retry_s:
                     continue

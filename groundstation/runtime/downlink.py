@@ -76,6 +76,10 @@ class Downlink:
             return
         for msg in v.decoder.feed(data):
             v.rx_frames.add(t)
+            back = v.watch.heard(t)
+            if back is not None:
+                msg_up = f"{v.name}: link up again (frames after {back.quiet_s:.2f} s)"
+                self.journal.event(t, "info", msg_up, v.name)
             if isinstance(msg, Telemetry):
                 self._telemetry(t, v, msg)
             elif isinstance(msg, CommandAck):

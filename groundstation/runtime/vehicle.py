@@ -14,8 +14,9 @@ from groundstation.mocap.frame import MocapFrame
 from groundstation.protocol import v2
 from groundstation.protocol.codecs import codec_for
 from groundstation.protocol.messages import Command, Telemetry
-from groundstation.runtime.links import CONNECTED, CONNECTING
+from groundstation.runtime.links import CONNECTED, CONNECTING, LOST
 from groundstation.runtime.settings import RuntimeSettings
+from groundstation.runtime.silence import FrameWatch
 from groundstation.runtime.stats import LatencyTracker, RateMeter, downlink_floor_s
 from groundstation.scenarios.runner import schedule_view
 from groundstation.station.config import VehicleConfig
@@ -87,6 +88,7 @@ class VehicleState:
         self.decoder = codec.decoder
         self.topics = VehicleTopics.of(cfg.name)
         self.link_state = CONNECTING
+        self.watch = FrameWatch(s.link_timeout_s)  # an open port's vehicle gone quiet
         self.reconnects = 0
         self.dropped = 0
         self.last_error = ""
@@ -115,6 +117,10 @@ class VehicleState:
 
     def connected(self) -> bool:
         return self.link_state == CONNECTED
+
+    def shown_link_state(self) -> str:
+        """The port's state, or lost while the port is open but the vehicle is silent."""
+        return LOST if self.link_state == CONNECTED and self.watch.silent else self.link_state
 
     def mocap_age(self, t: float) -> float | None:
         """Seconds since the newest frame arrived, at ``t``; 0 for one that arrived after ``t``
@@ -177,7 +183,7 @@ def link_stats(t: float, v: VehicleState) -> dict[str, Any]:
     return {
         "t": t,
         "url": v.url,
-        "state": v.link_state,
+        "state": v.shown_link_state(),
         "protocol": v.protocol,
         "bytes_tx": v.tx_bytes.total,
         "bytes_rx": v.rx_bytes.total,
@@ -201,7 +207,7 @@ def vehicle_view(t: float, v: VehicleState, st: VehicleStation, baud: int) -> Ve
     c = None if v.decoder is None else getattr(v.decoder, "counters", None)
     link = LinkView(
         url=v.url,
-        state=v.link_state,
+        state=v.shown_link_state(),
         protocol=v.protocol,
         rx_frames_per_s=v.rx_frames.rate(t),
         tx_frames_per_s=v.tx_frames.rate(t),

@@ -145,8 +145,11 @@ async def test_operator_flies_one_chip_and_sees_its_watchdog_reset(rig: Rig) -> 
     v = rig.view()
     assert v is not None and v.reset_cause == "WATCHDOG" and not v.armed
     assert rig.mode() in ("CALIBRATING", "DISARMED")
-    assert any("WATCHDOG" in line.upper() for line in app.event_log.lines_plain), list(
-        app.event_log.lines_plain
-    )[-10:]
+    lines = list(app.event_log.lines_plain)
+    # the silence first, as link lost (0.3 s without a frame on the open pty), then the reboot
+    lost = [i for i, line in enumerate(lines) if "quad1: link lost (no frame" in line]
+    wdt = [i for i, line in enumerate(lines) if "WATCHDOG" in line.upper()]
+    assert lost and wdt and lost[-1] < wdt[-1], lines[-10:]
+    assert any("quad1: link up again" in line for line in lines[lost[-1] :]), lines[-10:]
     await rig.until("calibrated again", lambda: rig.mode() == "DISARMED", 10)
     assert "last reset: WATCHDOG" in screen_text(app)  # for the whole boot
