@@ -28,6 +28,12 @@
 #define MPU_DRDY_PIN PINE
 #define MPU_DRDY_DDR DDRE
 #define MPU_DRDY_BIT PE6 /* INT6; polled, latched high until a register read */
+/* its external interrupt, rising edge: only to wake the loop's idle sleep (board.cpp) */
+#define MPU_DRDY_EICR EICRB
+#define MPU_DRDY_ISC_RISING (_BV(ISC61) | _BV(ISC60))
+#define MPU_DRDY_INT INT6
+#define MPU_DRDY_INTF INTF6
+#define MPU_DRDY_vect INT6_vect
 #define BARO_CS_PORT PORTG
 #define BARO_CS_DDR DDRG
 #define BARO_CS_BIT PG1 /* D40 */

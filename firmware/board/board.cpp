@@ -1,6 +1,7 @@
 #include "board.h"
 
 #include <Arduino.h>
+#include <avr/sleep.h>
 #include "apm26_pins.h"
 #include "mpu6000.h"
 
@@ -24,10 +25,31 @@ void leds_set(bool a, bool b, bool c) {
     led(LED_C_BIT, c);
 }
 
+/* Between iterations the CPU idles (SLEEP_MODE_IDLE: clocks, timers and UARTs run) until an
+ * interrupt: the MPU's data-ready edge (INT6), timer0's 1.024 ms tick (micros) or the UART.
+ * The pin is checked with interrupts off and `sei; sleep` follow each other (the AVR runs the
+ * instruction after SEI before any interrupt), so an edge between check and sleep still wakes
+ * it at once. Under simavr a sleeping chip's idle cycles are skipped, not executed: the ELF
+ * runs ~2x faster there, its loop unchanged. */
+static void idle(void) {
+    set_sleep_mode(SLEEP_MODE_IDLE);
+    cli();
+    if (!mpu_data_ready()) {
+        sleep_enable();
+        sei();
+        sleep_cpu();
+        sleep_disable();
+    }
+    sei();
+}
+
 bool sched_poll(uint32_t* t_us, bool* drdy) {
     uint32_t now = micros();
     bool ready = mpu_data_ready();
-    if (!ready && now - s_last_tick < LOOP_TIMEOUT_US) return false;
+    if (!ready && now - s_last_tick < LOOP_TIMEOUT_US) {
+        idle();
+        return false;
+    }
     if (!ready) s_missed++;
     s_last_tick = now;
     *t_us = now;

@@ -1,7 +1,11 @@
 #include "mpu6000.h"
 
+#include <avr/interrupt.h>
 #include <util/delay.h>
 #include "apm26_pins.h"
+
+/* the data-ready edge only wakes the loop from its idle sleep; sched_poll reads the pin */
+EMPTY_INTERRUPT(MPU_DRDY_vect);
 
 enum {
     REG_SMPLRT_DIV = 0x19, REG_CONFIG = 0x1A, REG_GYRO_CONFIG = 0x1B, REG_ACCEL_CONFIG = 0x1C,
@@ -63,6 +67,9 @@ bool mpu_init(void) {
     write_reg(REG_INT_ENABLE, 0x01);           /* data-ready interrupt */
     SPCR = SPI_SPCR_8MHZ;
     SPSR = SPI_SPSR_2X;
+    MPU_DRDY_EICR |= MPU_DRDY_ISC_RISING; /* INT6 on the rising edge, wakes the idle sleep */
+    EIFR = _BV(MPU_DRDY_INTF);
+    EIMSK |= _BV(MPU_DRDY_INT);
     return true;
 }
 

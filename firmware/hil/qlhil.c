@@ -108,6 +108,22 @@ typedef struct {
     esc_ref_t refs[QLHIL_N_ESC];
 } qlhil_alloc_t;
 
+/* A sleeping chip (SLEEP instruction) jumps to its next cycle timer. simavr's raw-mode sleep
+ * callback would then usleep() to keep pace with the wall clock; the harness owns the clock
+ * (lockstep and its own real-time pacing), so sleeping costs no host time here. */
+static void sleep_skip(avr_t* avr, avr_cycle_count_t how_long) {
+    (void)avr;
+    (void)how_long;
+}
+
+/* the end of a run_until step, so that a sleep never jumps past it */
+static avr_cycle_count_t step_end(avr_t* avr, avr_cycle_count_t when, void* param) {
+    (void)avr;
+    (void)when;
+    (void)param;
+    return 0;
+}
+
 qlhil_t* qlhil_new(const char* elf, const qlhil_board_t* b, char* err, size_t errlen) {
     avr_global_logger_set(logger);
     qlhil_alloc_t* a = NULL;
@@ -130,6 +146,7 @@ qlhil_t* qlhil_new(const char* elf, const qlhil_board_t* b, char* err, size_t er
     if (!avr) FAIL("simavr has no core %s", b->mcu);
     h->avr = avr;
     avr_init(avr);
+    avr->sleep = sleep_skip;
     avr->custom.data = h;
     avr->log = LOG_WARNING;
     avr_load_firmware(avr, fw);
@@ -230,6 +247,7 @@ int qlhil_state(const qlhil_t* h) {
 
 void qlhil_run_until(qlhil_t* h, uint64_t cycle) {
     avr_t* avr = h->avr;
+    if (avr->cycle < cycle) avr_cycle_timer_register(avr, cycle - avr->cycle, step_end, h);
     while (avr->cycle < cycle) {
         int s = avr->state;
         if (s != cpu_Running && s != cpu_Sleeping) { /* crashed or done: time passes, no code */
@@ -237,8 +255,12 @@ void qlhil_run_until(qlhil_t* h, uint64_t cycle) {
             break;
         }
         avr_run(avr);
-        if (h->reset_pending) post_reset(h);
+        if (h->reset_pending) { /* the reset cleared the cycle timers, step_end among them */
+            post_reset(h);
+            if (avr->cycle < cycle) avr_cycle_timer_register(avr, cycle - avr->cycle, step_end, h);
+        }
     }
+    avr_cycle_timer_cancel(avr, step_end, h);
 }
 
 void qlhil_set_sample_si(qlhil_t* h, const double si[7]) { memcpy(h->sample, si, sizeof h->sample); }
