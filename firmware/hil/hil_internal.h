@@ -55,6 +55,8 @@ struct qlhil {
     uint8_t reg[128];
     double sample[7];
     int in_txn, first, is_read, latch_deferred;
+    uint64_t drdy_rise_cyc; /* the last data-ready rise, for the read latency */
+    int drdy_unread;
     uint8_t addr;
     double period, next; /* sample clock [cycles], absolute */
     int clock_on;

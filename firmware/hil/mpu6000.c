@@ -121,6 +121,8 @@ avr_cycle_count_t mpu_tick(avr_t* avr, avr_cycle_count_t when, void* param) {
         else mpu_latch(h);
         h->reg[R_INT_STATUS] |= DATA_RDY;
         h->st.mpu_samples++;
+        h->drdy_rise_cyc = when;
+        h->drdy_unread = 1;
         mpu_update_int(h, 1);
     }
     h->next += h->period;
@@ -241,7 +243,16 @@ uint8_t mpu_byte(qlhil_t* h, uint8_t mosi) {
         h->first = 0;
         h->is_read = (mosi & 0x80) != 0;
         h->addr = mosi & 0x7F;
-        if (h->is_read && h->addr == R_DATA0) h->st.mpu_reads_burst++;
+        if (h->is_read && h->addr == R_DATA0) {
+            h->st.mpu_reads_burst++;
+            if (h->drdy_unread) {
+                uint64_t lat = h->avr->cycle - h->drdy_rise_cyc;
+                h->drdy_unread = 0;
+                h->st.drdy_reads++;
+                h->st.drdy_latency_sum_cyc += lat;
+                if (lat > h->st.drdy_latency_max_cyc) h->st.drdy_latency_max_cyc = (uint32_t)lat;
+            }
+        }
         return 0x00;
     }
     uint8_t r = h->addr;

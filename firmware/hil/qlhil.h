@@ -56,6 +56,10 @@ typedef struct {
     uint32_t mpu_writes_lost;
     uint32_t wdrf_set_by_harness, porf_set_by_harness;
     uint32_t resets;
+    /* the loop's wake-up: cycles from the data-ready rise to the firmware's burst read of the
+     * sample (its first SPI byte), over every sample read */
+    uint32_t drdy_reads, drdy_latency_max_cyc;
+    uint64_t drdy_latency_sum_cyc;
 } qlhil_stats_t;
 
 enum { QLHIL_RUNNING = 0, QLHIL_SLEEPING = 1, QLHIL_CRASHED = 2, QLHIL_DONE = 3 };

@@ -78,6 +78,9 @@ class StatsStruct(ct.Structure):
         ("wdrf_set_by_harness", ct.c_uint32),
         ("porf_set_by_harness", ct.c_uint32),
         ("resets", ct.c_uint32),
+        ("drdy_reads", ct.c_uint32),
+        ("drdy_latency_max_cyc", ct.c_uint32),
+        ("drdy_latency_sum_cyc", ct.c_uint64),
     ]
 
 

@@ -164,6 +164,27 @@ def test_bad_images_are_refused(tmp_path: Path) -> None:
     assert issubclass(FirmwareImageError, HilError)
 
 
+def test_the_loop_idles_asleep_and_wakes_at_the_data_ready_edge() -> None:
+    """Between iterations the firmware sleeps (board.cpp: SLEEP_MODE_IDLE) and the MPU's INT6
+    edge wakes it: the sample is read ~400 cycles (25 us) after data-ready on average. Woken
+    only by timer0's 1.024 ms tick it would be ~8,200 cycles (half a tick) on average."""
+    chip = Chip(flight_elf())
+    fly(chip, 1.0)  # past setup()
+    before = chip.stats()
+    asleep = 0
+    for _ in range(2000):  # 2 s, 1 ms steps: how often a step ends with the CPU asleep
+        chip.run_until(chip.cycles + HZ // 1000)
+        asleep += chip.state == "sleeping"
+    after = chip.stats()
+    reads = after["drdy_reads"] - before["drdy_reads"]
+    mean = (after["drdy_latency_sum_cyc"] - before["drdy_latency_sum_cyc"]) / reads
+    print(f"\n{reads} samples read {mean:.0f} cycles after data-ready on average; "
+          f"asleep at {asleep} of 2000 step ends")  # fmt: skip
+    assert reads >= 390  # 200 Hz, every sample read
+    assert mean < 1000
+    assert asleep > 1000  # the loop uses well under half of its period at rest
+
+
 def test_speed_of_5ms_steps() -> None:
     chip = Chip(flight_elf())
     fly(chip, 0.3)
