@@ -8,10 +8,11 @@ STAMP  := $(VENV)/.installed
 # are typed; the TUI and the command lines are not (yet).
 CORES  := groundstation/protocol groundstation/control groundstation/station groundstation/mocap \
           groundstation/mcaplog groundstation/scenarios groundstation/runtime groundstation/replay \
-          groundstation/headless groundstation/figures groundstation/mavlink groundstation/bus.py \
+          groundstation/headless groundstation/figures groundstation/mavlink groundstation/keys \
+          groundstation/bus.py \
           firmware_emu/physics firmware_emu/coupling firmware_emu/autopilot firmware_emu/link \
           firmware_emu/scenarios firmware_emu/sim firmware_emu/serve firmware_emu/regression \
-          firmware_emu/hil
+          firmware_emu/hil firmware_emu/faults
 
 .PHONY: demo sim test test-fast lint typecheck pytest bench clean venv firmware
 

@@ -22,3 +22,12 @@ SCENARIO_NAMES: tuple[str, ...] = (
 )
 # What `serve --scenario` can place (closed-loop scenarios: not the open-loop profile).
 SERVE_SCENARIO_NAMES: tuple[str, ...] = tuple(n for n in SCENARIO_NAMES if n != "luukkonen2011")
+
+# `--fault` (serve, sim; groundstation --emulate passes it on): firmware_emu/faults/parse.py
+FAULT_HELP = (
+    "a fault, repeatable: KIND[=VALUE][@WHEN][:VEHICLE] (VEHICLE default all). loss=5%%, "
+    "ber=1e-4, latency=20ms±5ms (replace the link preset's), outage@30s+3s (no link from 30 s "
+    "for 3 s), outage@~60s+2s (at random, mean interval and duration), mocap-dropout@40s+2s:quad2, "
+    "restart@60s (serve only). Times: s of the run, or ms/min. Seeded by --seed; recorded in the "
+    "log's metadata"
+)

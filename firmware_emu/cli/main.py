@@ -6,6 +6,8 @@ firmware-emu sim SCENARIO [--seed N] [--duration S] [--out logs/NAME.mcap]
                           [--kp X[,Y,Z]] [--kd X[,Y,Z]] [--hl-rate HZ] [--fw FIELD=VALUE ...]
                           [--firmware ELF]   (the flight ELF under simavr instead of the twin)
 firmware-emu serve [--vehicles N] [--firmware ELF] ...
+firmware-emu serve|sim … --fault SPEC …   (loss=5%, ber=1e-4, latency=20ms±5ms, outage@30s+3s:quad1,
+                          outage@~60s+2s, mocap-dropout@40s+2s:quad2, restart@60s; see --help)
 firmware-emu compare A.mcap B.mcap [C.mcap ...]   (first = baseline)
 """
 
@@ -16,7 +18,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from firmware_emu.cli.choices import SCENARIO_NAMES, SERVE_SCENARIO_NAMES
+from firmware_emu.cli.choices import FAULT_HELP, SCENARIO_NAMES, SERVE_SCENARIO_NAMES
 from firmware_emu.cli.sim import cmd_compare, cmd_sim, gain_list
 from groundstation.cli.pipes import run_piped
 
@@ -33,7 +35,8 @@ def _cmd_list(_: argparse.Namespace) -> int:
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
-    from firmware_emu.serve.server import DEFAULT_LINK_DIR, DEFAULT_MOCAP_PORT, ServeOptions, serve
+    from firmware_emu.serve.options import DEFAULT_LINK_DIR, DEFAULT_MOCAP_PORT, ServeOptions
+    from firmware_emu.serve.server import serve
 
     opts = ServeOptions(
         vehicles=args.vehicles,
@@ -52,7 +55,14 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         scheduling=args.scheduling,
         reset_cause=args.reset_cause,
         firmware=Path(args.firmware) if args.firmware else None,
+        faults=list(args.fault),
+        restart_count=args.restart_count,
+        restart_offset_s=args.restart_offset_s,
     )
+    if args.check:
+        from firmware_emu.serve.check import check_serve
+
+        return check_serve(opts)
     return serve(opts)
 
 
@@ -142,6 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
         "e.g. rate_p_us=20,20,70 or angle_p=4,4,2.5) on every vehicle; repeatable; "
         "same syntax as `replay --override`",
     )
+    s.add_argument("--fault", action="append", default=[], metavar="SPEC", help=FAULT_HELP)
     s.set_defaults(func=cmd_sim)
     c = sub.add_parser(
         "compare",
@@ -232,6 +243,14 @@ def build_parser() -> argparse.ArgumentParser:
         "vehicle, in real time) instead of the firmware twin; protocol v2; the ELF's own "
         "calibration and reset causes",
     )
+    v.add_argument("--fault", action="append", default=[], metavar="SPEC", help=FAULT_HELP)
+    v.add_argument(
+        "--check",
+        action="store_true",
+        help="check the options (and faults) and print the faults, start nothing; exit 2 if bad",
+    )
+    v.add_argument("--restart-count", type=int, default=0, help=argparse.SUPPRESS)
+    v.add_argument("--restart-offset-s", type=float, default=0.0, help=argparse.SUPPRESS)
     v.set_defaults(func=_cmd_serve)
     d = sub.add_parser(
         "pair-data",

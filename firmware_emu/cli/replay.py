@@ -10,6 +10,7 @@ from typing import Any
 def _cmd_replay(args: Any) -> int:
     from firmware_emu.regression.errors import ReplayError
     from firmware_emu.regression.rerun import parse_overrides, replay_log, report_lines
+    from groundstation.mcaplog.errors import McapLogError
     from groundstation.mcaplog.recover import usable_log
 
     try:
@@ -18,7 +19,7 @@ def _cmd_replay(args: Any) -> int:
             print(f"note: {args.log} is incomplete; replaying its {rep.messages} recovered "
                   f"messages ({path})", file=sys.stderr)  # fmt: skip
         results = replay_log(path, args.vehicle or None, parse_overrides(args.override))
-    except (ReplayError, OSError, ValueError) as e:
+    except (ReplayError, McapLogError, OSError, ValueError) as e:
         print(f"firmware-emu: {e}", file=sys.stderr)
         return 2
     for line in report_lines(results):

@@ -92,6 +92,8 @@ def _override_tag(args: argparse.Namespace) -> str:
         parts.append("fw" + hashlib.sha1(text.encode()).hexdigest()[:6])
     if getattr(args, "firmware", None):
         parts.append("elf")
+    if getattr(args, "fault", None):
+        parts.append("faults" + hashlib.sha1(" ".join(args.fault).encode()).hexdigest()[:6])
     return "-".join(parts)
 
 
@@ -154,6 +156,12 @@ def _sim_setup(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
     from firmware_emu.sim.errors import SimSetupError
     from firmware_emu.sim.overrides import check_fw_overrides, with_gains, with_hl_rate
 
+    if args.seed < 0:
+        raise _RefusedError(f"--seed must be 0 or more, got {args.seed}")
+    if args.duration is not None and not 0 < args.duration < float("inf"):
+        raise _RefusedError(f"--duration must be > 0 s, got {args.duration:g}")
+    if args.calibration_s is not None and not 0 <= args.calibration_s < float("inf"):
+        raise _RefusedError(f"--calibration-s must be >= 0 s, got {args.calibration_s:g}")
     tuned = args.kp is not None or args.kd is not None or args.hl_rate is not None or args.fw
     if args.scenario == "luukkonen2011":
         if getattr(args, "firmware", None):
@@ -174,7 +182,21 @@ def _sim_setup(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
         check_fw_overrides(spec, fw)
     except SimSetupError as e:
         raise _RefusedError(str(e)) from None
-    return spec, fw
+    return _with_faults(spec, args), fw
+
+
+def _with_faults(spec: Any, args: argparse.Namespace) -> Any:
+    """The scenario's link with the `--fault`s (firmware_emu.faults.lockstep)."""
+    if not getattr(args, "fault", None):
+        return spec
+    from firmware_emu.faults.errors import FaultSpecError
+    from firmware_emu.faults.lockstep import lockstep_link
+
+    try:
+        link, _ = lockstep_link(spec.link, args.fault, [v.name for v in spec.vehicles], args.seed)
+    except FaultSpecError as e:
+        raise _RefusedError(str(e)) from None
+    return dataclasses.replace(spec, link=link)
 
 
 def _check_firmware(args: argparse.Namespace, fw: dict[str, Any]) -> None:
@@ -254,6 +276,10 @@ def _sim_closed_loop(
     for line in described:
         print(line)
     meta = _run_metadata(spec, args.seed, fw, _override_tag(args))
+    if getattr(args, "fault", None):
+        from firmware_emu.faults.parse import parse_faults
+
+        meta.update(parse_faults(args.fault, seed=args.seed).metadata())
     elf = getattr(args, "firmware", None)
     meta["firmware"] = str(elf) if elf else "twin"
     # fw/config + fw/trace make a log re-playable through the twin, which a chip's is not
@@ -280,7 +306,10 @@ def _sim_closed_loop(
             bar.close()
     wall = time.perf_counter() - t0
     write_states_csv(csv_path, recording_series(run.recording))
-    plot_recording(run.recording, png, f"{spec.name} (seed {args.seed})")
+    if run.recording.t_flight_start == run.recording.t_flight_start:  # not NaN: it flew
+        plot_recording(run.recording, png, f"{spec.name} (seed {args.seed})")
+    else:  # e.g. the ARM command lost to a --fault: nothing flew, nothing to draw
+        print(f"no figure: the flight never started (see the events in {out})")
     print(run.result.report(spec.expect))
     if _override_tag(args):
         print("\n".join(f"  {line}" for line in described))
@@ -298,10 +327,13 @@ def read_run(path: Path) -> Any:
     from firmware_emu.sim.errors import CompareError
     from groundstation.mcaplog.errors import McapLogError
     from groundstation.mcaplog.reader import read_messages
+    from groundstation.mcaplog.recover import check_mcap
     from groundstation.mcaplog.topics import SCENARIO_RESULT_TOPIC
 
-    if not path.is_file():
-        raise CompareError(f"{path}: no such file")
+    try:
+        check_mcap(path)  # not MCAP at all: refused; a truncated one still has its result
+    except McapLogError as e:
+        raise CompareError(str(e)) from None
     meta: dict[str, str] = {}
     try:
         with path.open("rb") as f:

@@ -3,8 +3,14 @@ capture over UDP, and its log.
 """
 
 from firmware_emu.serve.log import FLUSH_DEFER_MAX_S, FLUSH_SLACK_S, ServeLog
+from firmware_emu.serve.options import (
+    DEFAULT_LINK_DIR,
+    DEFAULT_MOCAP_PORT,
+    ServeOptions,
+    check_options,
+)
 from firmware_emu.serve.ports import loop_report
-from firmware_emu.serve.server import DEFAULT_LINK_DIR, DEFAULT_MOCAP_PORT, ServeOptions, serve
+from firmware_emu.serve.server import serve
 
 __all__ = [
     "DEFAULT_LINK_DIR",
@@ -13,6 +19,7 @@ __all__ = [
     "FLUSH_SLACK_S",
     "ServeLog",
     "ServeOptions",
+    "check_options",
     "loop_report",
     "serve",
 ]

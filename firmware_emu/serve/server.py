@@ -20,12 +20,13 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import os
 import signal
 import socket
 import sys
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +39,16 @@ from firmware_emu.physics.dynamics import Plant
 from firmware_emu.physics.imu import ImuParams
 from firmware_emu.physics.vehicles import HORC250, VehicleParams
 from firmware_emu.scenarios import get_scenario
+from firmware_emu.serve.faulting import ServeFaults
 from firmware_emu.serve.log import ServeLog
+from firmware_emu.serve.options import (
+    ServeOptions,
+    check_options,
+    fault_plan,
+    restart_argv,
+    vehicle_names,
+)
+from firmware_emu.serve.options import log_path as serve_log_path
 from firmware_emu.serve.ports import Port, StopFlag, loop_report
 from firmware_emu.sim.coupling import world_coupling
 from firmware_emu.sim.onboard import Onboard, OnboardFactory, VehicleComms
@@ -46,35 +56,6 @@ from firmware_emu.sim.world import World, WorldConfig
 from groundstation.mocap.mavlink import MocapEncoder
 from groundstation.protocol.messages import ResetCause
 from groundstation.runtime.loop import EMULATOR_RT_PRIORITY, apply_scheduling
-
-DEFAULT_MOCAP_PORT = 14560
-DEFAULT_LINK_DIR = Path("/tmp/quadlink-emu")
-
-
-@dataclass
-class ServeOptions:
-    vehicles: int = 1
-    protocol: str = "v2"
-    link: str = "node-to-node"
-    baud: int = 19200
-    devices: list[str] = field(default_factory=list)
-    scenario: str | None = None
-    calibration_s: float = 40.0
-    link_dir: Path = DEFAULT_LINK_DIR
-    mocap_host: str = "127.0.0.1"
-    mocap_port: int = DEFAULT_MOCAP_PORT
-    log: Path | None = None
-    seed: int = 0
-    duration_s: float | None = None  # stop by itself after this long (tests, benchmarks)
-    couple: str | None = None  # "UPPER:LOWER": these two carry the coupling assembly
-    # "normal" | "nice" | "fifo": on a loaded machine the loop's late ticks are late wake-ups
-    # from sleep (the scheduler runs something else); SCHED_FIFO, where privileges allow,
-    # takes the p99 period error from ~3-6 ms to well under 1 ms (benchmarks/serve_loop.py)
-    scheduling: str = "normal"
-    # what reset every vehicle's MCU before this boot, as its telemetry reports it:
-    # "power_on" | "external" | "brown_out" | "watchdog" (emulates a reboot after a hang)
-    reset_cause: str = "power_on"
-    firmware: Path | None = None  # fly this AVR ELF under simavr instead of the firmware twin
 
 
 def coupling_for(opts: ServeOptions, names: list[str]) -> tuple[CouplingConfig | None, bool]:
@@ -94,6 +75,10 @@ def coupling_for(opts: ServeOptions, names: list[str]) -> tuple[CouplingConfig |
 
 def serve(opts: ServeOptions) -> int:
     """Run until a signal (or ``duration_s``); returns the exit status."""
+    refused = check_options(opts)
+    if refused:
+        print(f"firmware-emu serve: {refused}", file=sys.stderr)
+        return 2
     try:  # first: the log's writer thread, started below, inherits it
         scheduling = apply_scheduling(opts.scheduling, EMULATOR_RT_PRIORITY)
     except ValueError as e:
@@ -117,6 +102,7 @@ def serve(opts: ServeOptions) -> int:
         onboard = chip_onboard(opts.firmware, threaded=True)
     rng = np.random.default_rng(opts.seed)
     spec = get_scenario(opts.scenario) if opts.scenario else None
+    faults = ServeFaults(fault_plan(opts), vehicle_names(opts), opts.duration_s)
     setups = (
         [(v.name, v.params, v.start, v.yaw) for v in spec.vehicles]
         if spec is not None
@@ -134,8 +120,6 @@ def serve(opts: ServeOptions) -> int:
         return 2
     imu = spec.imu if spec is not None else ImuParams()
     preset = PRESETS[opts.link]
-    from dataclasses import replace
-
     link_params = replace(preset, baud=opts.baud)
     try:
         cause = ResetCause[opts.reset_cause.upper()]
@@ -152,16 +136,20 @@ def serve(opts: ServeOptions) -> int:
         v = world.add_vehicle(name, params, start, yaw, imu, ap, onboard=onboard)
         fw_cfg = FirmwareConfig(protocol=opts.protocol, baud=opts.baud, reset_cause=cause)
         fws[name] = v.onboard.comms(fw_cfg)
-        up[name] = LinkModel(link_params, rng.spawn(1)[0])
-        down[name] = LinkModel(link_params, rng.spawn(1)[0])
+        faulted = faults.link(link_params, name)
+        up[name] = LinkModel(faulted, rng.spawn(1)[0])
+        down[name] = LinkModel(faulted, rng.spawn(1)[0])
         dev = opts.devices[i] if opts.devices else None
         ports[name] = Port(name, dev, opts.baud, opts.link_dir)
         mocap[name] = MocapEncoder(i + 1)
-    log_path = opts.log or Path("logs") / time.strftime("emu-%Y%m%d-%H%M%S.mcap")
+    first_log = opts.log or Path("logs") / time.strftime("emu-%Y%m%d-%H%M%S.mcap")
+    log_path = serve_log_path(replace(opts, log=first_log), "")
     log = ServeLog(log_path, metadata={"source": "firmware-emu serve", "protocol": opts.protocol,
                                      "link": opts.link, "seed": str(opts.seed),
                                      "scheduling": scheduling,
-                                     "firmware": str(opts.firmware or "twin")})  # fmt: skip
+                                     "firmware": str(opts.firmware or "twin"),
+                                     "restarts": str(opts.restart_count),
+                                     **faults.metadata()})  # fmt: skip
     # fw/config + fw/trace make a log re-playable through the twin, which a chip's is not
     log.record_fw_trace = opts.firmware is None
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -173,12 +161,15 @@ def serve(opts: ServeOptions) -> int:
     print(f"log {log_path}")
     if scheduling != "normal":
         print(f"scheduling {scheduling}")
+    for line in faults.lines():
+        print(line)
     if coupling is not None:
         wake_on = "on" if wake else "off"
         print(f"coupling {coupling.upper} above {coupling.lower} (magnets, wake {wake_on})")
     for name, fw in fws.items():
         if isinstance(fw, Firmware):  # the twin's setup, for replay
             log.fw_setup(0.0, name, fw)
+    restart_at: float | None = None
     boundary: dict[str, tuple[bytes, bytes]] = {}  # this tick's firmware rx/reply (fw/trace)
     print("ready", flush=True)
     _warm_up(setups[0][1])
@@ -199,7 +190,12 @@ def serve(opts: ServeOptions) -> int:
     try:
         while not stop.flag:
             t = world.t
-            if opts.duration_s is not None and t >= opts.duration_s:
+            if opts.duration_s is not None and t >= opts.duration_s - opts.restart_offset_s:
+                break
+            if faults.restart_due(t):
+                restart_at = t
+                log.event(t, f"fault: emulator restart at {t:.3f} s")
+                print(f"t={t:.3f} fault: emulator restart", flush=True)
                 break
             for name, fw in fws.items():
                 rx = ports[name].read()
@@ -226,11 +222,14 @@ def serve(opts: ServeOptions) -> int:
                     ports[name].write(tx)
                     log.raw(world.t, name, "tx", tx)
             if k % 2 == 0:  # 100 Hz: motion capture and the truth log
+                for text in faults.events(world.t):
+                    log.event(world.t, text)
                 for name, v in world.vehicles.items():
                     y = v.state
-                    pkt = mocap[name].encode(world.t, (y[0], y[1], y[2]), y[6], y[7], y[8])
-                    with contextlib.suppress(OSError):
-                        sock.sendto(pkt, mocap_addr)
+                    if not faults.mocap_hidden(name, world.t):
+                        pkt = mocap[name].encode(world.t, (y[0], y[1], y[2]), y[6], y[7], y[8])
+                        with contextlib.suppress(OSError):
+                            sock.sendto(pkt, mocap_addr)
                     log.vehicle_sample(world.t, name, v)
             if k % 20 == 0:
                 for name, v in world.vehicles.items():
@@ -269,7 +268,20 @@ def serve(opts: ServeOptions) -> int:
         log.close()
         _close_onboards(v.onboard for v in world.vehicles.values())
         print(f"stopped at t = {world.t:.2f} s; log {log_path}", flush=True)
+    if restart_at is not None:
+        _restart(restart_argv(opts, first_log, restart_at))
     return 0
+
+
+def _restart(argv: list[str]) -> None:
+    """Re-execute serve (same pid: a parent's handle stays valid): its ptys close with this
+    process image, the new one makes fresh ones behind the same symlinks and boots the vehicles
+    again. Normal scheduling first: importing numpy at SCHED_FIFO would trip RT throttling."""
+    with contextlib.suppress(OSError, AttributeError):
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.execv(sys.executable, [sys.executable, "-m", "firmware_emu", *argv])
 
 
 def _close_onboards(onboards: Iterable[Onboard]) -> None:

@@ -7,8 +7,9 @@ compare with the emulator's truth over the whole run (`replay_truth`: lag and RM
 emulator's truth and the station's mocap of the same motion line up.
 
 Thin: argument handling and printing; the work is in `mcaplog.recover`, `plots` and `replay`.
-Every command that reads a log first passes it through `usable_log`, so a log whose writer
-died (no footer) is recovered on the fly into a temporary file, and the user is told.
+Every command first checks its logs (`checks.check_logs`: a file that is not MCAP at all is
+refused, exit 2) and its outputs, then passes each log through `usable_log`, so a log whose
+writer died (no footer) is recovered on the fly into a temporary file, and the user is told.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from groundstation.cli.checks import check_logs, check_number, check_output
 from groundstation.cli.choices import PLOT_KINDS
 
 # The log commands import `groundstation.mcaplog` (mcap, numpy) and the rest when they run, not
@@ -48,7 +50,7 @@ def cmd_recover(args: argparse.Namespace) -> int:
 
     dst = Path(args.output) if args.output else default_output(args.log)
     try:
-        report = recover(args.log, dst)
+        report = recover(args.log, dst)  # refuses non-MCAP, writes nothing if nothing is saved
     except McapLogError as e:
         print(f"groundstation: {e}", file=sys.stderr)
         return 2
@@ -67,6 +69,8 @@ def cmd_layout(args: argparse.Namespace) -> int:
         print(SHIPPED)
     else:
         out = Path(args.output or "quadlink-foxglove-layout.json")
+        check_output(out, "-o", (".json",))
+        out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(layout_text(vehicles))
         print(f"wrote {out}")
     print("Foxglove: open the log(s) (File > Open local file; several at once merge), then "
@@ -75,27 +79,26 @@ def cmd_layout(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    from groundstation.cli.logs import _cmd_log_info
+    from groundstation.mcaplog.errors import McapLogError
     from groundstation.mcaplog.recover import is_complete
 
-    path = Path(args.log)
-    if not path.is_file():
-        print(f"groundstation: no such log file: {path}", file=sys.stderr)
-        return 2
     truth = getattr(args, "truth", None)
-    if truth is not None and not Path(truth).is_file():
-        print(f"groundstation: no such log file: {truth}", file=sys.stderr)
+    check_logs([args.log] + ([truth] if truth is not None else []))
+    path = Path(args.log)
+    try:
+        if is_complete(path):
+            rc = _cmd_log_info(args)
+            usable = path
+        else:
+            (usable,) = open_logs([str(path)])
+            print(f"file:      {path}  (incomplete: shown from its recovered chunks)")
+            rc = _cmd_log_info(argparse.Namespace(**{**vars(args), "log": str(usable)}))
+        if rc == 0 and truth is not None:
+            for line in truth_lines([usable, *open_logs([truth])]):
+                print(line)
+    except McapLogError as e:
+        print(f"groundstation: {e}", file=sys.stderr)
         return 2
-    if is_complete(path):
-        rc = _cmd_log_info(args)
-        usable = path
-    else:
-        print(f"file:      {path}  (incomplete: shown from its recovered chunks)")
-        (usable,) = open_logs([str(path)])
-        rc = _cmd_log_info(argparse.Namespace(**{**vars(args), "log": str(usable)}))
-    if rc == 0 and truth is not None:
-        for line in truth_lines([usable, *open_logs([truth])]):
-            print(line)
     return rc
 
 
@@ -137,7 +140,12 @@ def register(sub: Any, log_sub: Any) -> None:
     """Add `log recover`, `plot` and `replay` (and the recovering `log info`) to the parser."""
     rec = log_sub.add_parser("recover", help="salvage a log whose writer died")
     rec.add_argument("log")
-    rec.add_argument("-o", "--output", default=None, help="default: LOG.recovered.mcap")
+    rec.add_argument(
+        "-o",
+        "--output",
+        default=None,
+        help="default: LOG.recovered.mcap; nothing is written if nothing is recoverable (exit 2)",
+    )
     rec.set_defaults(func=cmd_recover)
     lay = log_sub.add_parser("layout", help="write a Foxglove layout for quadlink's logs")
     lay.add_argument("-o", "--output", default=None, help="default: print the shipped file's path")
@@ -156,15 +164,14 @@ def register(sub: Any, log_sub: Any) -> None:
     rp.add_argument("--speed", type=float, default=1.0, help="0.1 to 50 (default 1)")
     rp.add_argument("--start", type=float, default=0.0, help="seek to this time [s]")
     rp.set_defaults(func=cmd_replay)
-    info = log_sub.choices.get("info")
-    if info is not None:
-        info.add_argument(
-            "--truth",
-            default=None,
-            metavar="EMU.mcap",
-            help="the emulator's log of the same run: print the estimate's lag and RMS error",
-        )
-        info.set_defaults(func=cmd_info)
+    info = log_sub.choices["info"]
+    info.add_argument(
+        "--truth",
+        default=None,
+        metavar="EMU.mcap",
+        help="the emulator's log of the same run: print the estimate's lag and RMS error",
+    )
+    info.set_defaults(func=cmd_info)
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
@@ -172,12 +179,21 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from groundstation.figures.plots import plot_panels
     from groundstation.mcaplog.errors import McapLogError
 
+    check_logs(args.logs)
+    check_output(Path(args.out), "--out", (".png", ".pdf", ".svg"))
     try:
         paths = open_logs(args.logs)
+        runs = plot_runs(args.logs, paths)
     except McapLogError as e:
         print(f"groundstation: {e}", file=sys.stderr)
         return 2
-    runs = plot_runs(args.logs, paths)
+    if args.vehicle:
+        have = sorted({v for r in runs for v in r.vehicles})
+        missing = sorted(set(args.vehicle) - set(have))
+        if missing:
+            print(f"groundstation: --vehicle {', '.join(missing)}: not in the logs (they have "
+                  f"{', '.join(have) or 'no vehicle'})", file=sys.stderr)  # fmt: skip
+            return 2
     panels = figure_panels(args.kind, runs, args.vehicle or None)
     title = args.title or f"{args.kind}: " + ", ".join(r.name for r in runs)
     try:
@@ -206,20 +222,55 @@ def plot_runs(names: list[str], paths: list[Path]) -> list[Any]:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     from groundstation.mcaplog.errors import McapLogError
-    from groundstation.replay.client import ReplayClient, Timeline
+    from groundstation.replay.client import SPEED_MAX, SPEED_MIN, ReplayClient, Timeline
 
+    check_logs(args.logs)
+    check_number(args.speed, "--speed", SPEED_MIN, SPEED_MAX)
+    check_number(args.start, "--start [s]", 0.0)
     try:
         paths = open_logs(args.logs)
+        timeline = Timeline.from_files(paths)
     except McapLogError as e:
         print(f"groundstation: {e}", file=sys.stderr)
         return 2
-    client = ReplayClient(Timeline.from_files(paths))
+    if not timeline.messages:
+        print(f"groundstation: nothing to replay: {', '.join(args.logs)} hold no messages",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    span = timeline.t_end - timeline.t0
+    if args.start > span:
+        print(f"groundstation: --start {args.start:g} s is past the end of the logs "
+              f"({span:.1f} s long)", file=sys.stderr)  # fmt: skip
+        return 2
+    client = ReplayClient(timeline)
     client.set_speed(args.speed)
     if args.start:
         client.seek(args.start)
     from groundstation.tui.app import run_tui
 
-    run_tui(client, title="quadlink — replay " + ", ".join(Path(p).name for p in args.logs))
+    title = "quadlink — replay " + ", ".join(Path(p).name for p in args.logs)
+    run_tui(client, title=title, faults=logged_faults(paths))
+
+
+def logged_faults(paths: list[Path]) -> dict[str, list[str]]:
+    """Per vehicle, the faults an emulator log says it applied (its `fault_lines` metadata,
+    written by `firmware-emu serve --fault`), for the replay's link panels."""
+    import json
+
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    out: dict[str, list[str]] = {}
+    for path in paths:
+        try:
+            with open(path, "rb") as f:
+                for rec in make_reader(f).iter_metadata():
+                    lines = rec.metadata.get("fault_lines") if rec.name == "quadlink" else None
+                    for name, ds in json.loads(lines or "{}").items():
+                        out.setdefault(name, []).extend(d for d in ds if d not in out[name])
+        except (McapError, OSError, ValueError, EOFError, AssertionError):
+            continue  # no summary to find metadata in: show no faults rather than fail
+    return out
     return 0
 
 
@@ -228,9 +279,6 @@ def _cmd_log_info(args: argparse.Namespace) -> int:
     from groundstation.mcaplog.topics import EVENTS_TOPIC
 
     path = Path(args.log)
-    if not path.is_file():
-        print(f"groundstation: no such log file: {path}", file=sys.stderr)
-        return 2
     s = summary(path)
     firsts = [c.first_ns for c in s.channels.values() if c.first_ns is not None]
     lasts = [c.last_ns for c in s.channels.values() if c.last_ns is not None]

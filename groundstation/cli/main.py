@@ -4,6 +4,7 @@
     groundstation --port quad1=/dev/ttyUSB0 [--port quad2=…] --mocap udp://0.0.0.0:14560
     groundstation --headless SCRIPT (--emulate … | --port …)        a flight script, no UI
     groundstation --emulate --pair quad1:quad2                      coupling scenarios enabled
+    groundstation --emulate --fault loss=5% --fault outage@30s+3s:quad1   faults (see --fault)
     groundstation log info LOG.mcap                                 summary of a log
     groundstation log recover BROKEN.mcap [-o FIXED.mcap]           salvage a crashed log
     groundstation plot LOG.mcap [MORE.mcap …] --out FIG.png [--kind …]  figures, overlays
@@ -21,212 +22,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from collections.abc import Sequence
-from pathlib import Path
 
+from groundstation.cli.choices import LINK_PRESETS
 from groundstation.cli.errors import UsageError
-from groundstation.cli.logs import _cmd_log_info
 from groundstation.cli.pipes import run_piped
-
-
-def _pairs(items: Sequence[str], what: str) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for it in items:
-        name, sep, value = it.partition("=")
-        if not sep or not name or not value:
-            raise UsageError(f"{what} must look like NAME=VALUE, got {it!r}")
-        out[name] = value
-    return out
-
-
-def _protocols(items: Sequence[str], names: Sequence[str]) -> dict[str, str]:
-    default = "v2"
-    per: dict[str, str] = {}
-    for it in items:
-        if "=" in it:
-            per.update(_pairs([it], "--protocol"))
-        else:
-            default = it
-    out = {n: per.get(n, default) for n in names}
-    for n, p in out.items():
-        if p not in ("v1", "v2"):
-            raise UsageError(f"--protocol for {n} must be v1 or v2, got {p!r}")
-    unknown = set(per) - set(names)
-    if unknown:
-        raise UsageError(f"--protocol names unknown vehicles: {', '.join(sorted(unknown))}")
-    return out
-
-
-def _mocap_ids(items: Sequence[str]) -> tuple[dict[int, str], dict[str, str]]:
-    """--mocap-id NAME=ID: a number is a MAVLink system id (udp://), anything else a rigid body
-    name (libmotioncapture: vicon://, optitrack://, …); (ids → vehicle, bodies → vehicle)."""
-    ids: dict[int, str] = {}
-    bodies: dict[str, str] = {}
-    for n, v in _pairs(items, "--mocap-id").items():
-        if v.isdigit():
-            ids[int(v)] = n
-        else:
-            bodies[v] = n
-    return ids, bodies
-
-
-def _fly(args: argparse.Namespace) -> int:
-    from groundstation.runtime.emulator import Emulator, EmulatorOptions
-    from groundstation.runtime.errors import EmulatorError
-    from groundstation.runtime.process import RuntimeProcess
-    from groundstation.runtime.settings import RuntimeSettings
-    from groundstation.runtime.shell import RuntimeOptions
-    from groundstation.runtime.vehicle import VehiclePort
-    from groundstation.station.config import VehicleConfig, default_vehicles
-    from groundstation.station.validation import Geofence
-
-    if not args.emulate and not args.port:
-        raise UsageError("give --emulate, or --port NAME=URL for each vehicle (see --help)")
-    if args.emulate and args.port:
-        raise UsageError("--emulate and --port exclude each other")
-    if args.firmware and not args.emulate:
-        raise UsageError("--firmware needs --emulate (it is what the emulator's vehicles run)")
-    script = None
-    if args.headless:
-        from groundstation.headless.errors import ScriptError
-        from groundstation.headless.script import load_script
-
-        try:
-            script = load_script(args.headless)
-        except (OSError, ScriptError) as e:
-            raise UsageError(f"flight script: {e}") from None
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    log = Path(args.log) if args.log else Path("logs") / f"gs-{stamp}.mcap"
-    emulator: Emulator | None = None
-    pair = None
-    if args.pair:
-        from groundstation.scenarios.errors import PairError
-        from groundstation.scenarios.pair import PairConfig, PairData
-
-        try:
-            pair = PairConfig.parse(args.pair, PairData.load(args.pair_data))
-        except PairError as e:
-            raise UsageError(str(e)) from None
-    if args.emulate:
-        names = [f"quad{i + 1}" for i in range(args.vehicles)]
-        if pair is not None and not {pair.upper, pair.lower} <= set(names):
-            raise UsageError(f"--pair {args.pair}: the emulator's vehicles are {', '.join(names)}")
-        protos = _protocols(args.protocol, names)
-        if len(set(protos.values())) > 1:
-            raise UsageError("the emulator serves one protocol for every vehicle")
-        firmware = Path(args.firmware) if args.firmware else None
-        if firmware is not None and not firmware.is_file():
-            raise UsageError(f"--firmware {firmware}: no such file")
-        emu_log = log.with_name(log.stem + "-emu.mcap")
-        emulator = Emulator(
-            EmulatorOptions(
-                vehicles=args.vehicles,
-                calibration_s=args.calibration_s,
-                protocol=protos[names[0]],
-                link=args.link,
-                log=emu_log,
-                seed=args.seed,
-                couple=None if pair is None else f"{pair.upper}:{pair.lower}",
-                firmware=firmware,
-            )
-        )
-        print(
-            f"starting firmware-emu serve: {args.vehicles} vehicles, calibration "
-            f"{args.calibration_s:g} s, log {emu_log}",
-            flush=True,
-        )
-        try:
-            emulator.start()
-        except EmulatorError as e:
-            print(f"groundstation: {e}", file=sys.stderr)
-            refused = emulator.proc is not None and emulator.proc.returncode == 2
-            return 2 if refused else 1  # 2: it refused its options (e.g. a bad --firmware ELF)
-        ports = emulator.ports
-        mocap = emulator.mocap_url
-    else:
-        ports = _pairs(args.port, "--port")
-        names = list(ports)
-        protos = _protocols(args.protocol, names)
-        if pair is not None and not {pair.upper, pair.lower} <= set(names):
-            raise UsageError(f"--pair {args.pair}: no --port for {pair.upper} or {pair.lower}")
-        mocap = args.mocap
-        if mocap is None:
-            print(
-                "groundstation: no --mocap given: vehicles cannot fly set points", file=sys.stderr
-            )
-    ids, bodies = _mocap_ids(args.mocap_id)
-    if args.mavlink is not None:
-        from groundstation.mavlink.link import check_url
-
-        check_url(args.mavlink)  # MavlinkError is a ValueError: a usage error
-    if script is not None:
-        unknown = script.vehicles() - set(names)
-        if unknown:
-            if emulator is not None:
-                emulator.close()
-            raise UsageError(f"the script names unknown vehicles: {', '.join(sorted(unknown))}")
-    cfgs: tuple[VehicleConfig, ...] = tuple(
-        c.renamed(n) for c, n in zip(default_vehicles(len(names)), names, strict=True)
-    )
-    if args.no_trim:
-        from dataclasses import replace
-
-        cfgs = tuple(replace(c, trim=None) for c in cfgs)
-    settings = RuntimeSettings(
-        rate_hz=args.rate,
-        baud=args.baud,
-        geofence=Geofence.parse(args.geofence) if args.geofence else Geofence(),
-        scheduling=args.scheduling,
-    )
-    opts = RuntimeOptions(
-        vehicles=cfgs,
-        links=tuple(VehiclePort(n, ports[n], protos[n]) for n in names),
-        mocap_url=mocap,
-        mocap_ids=tuple(ids.items()),
-        mocap_bodies=tuple(bodies.items()),
-        mavlink_url=args.mavlink,
-        settings=settings,
-        log_path=str(log),
-        pair=pair,
-    )
-    print(
-        f"runtime: {settings.rate_hz:g} Hz, log {log}; links: "
-        + ", ".join(f"{n}={ports[n]} ({protos[n]})" for n in names),
-        flush=True,
-    )
-    client = RuntimeProcess(opts)
-    status = 0
-    try:
-        if script is not None:
-            from groundstation.headless.run import run_script, summary_lines
-
-            res = run_script(script, client, emulator, on_fail=args.on_fail)
-            run = client.stop()
-            for line in summary_lines(res, run):
-                print(line)
-            status = 0 if res.ok else 1
-        else:
-            try:
-                from groundstation.tui.app import run_tui
-            except ImportError as e:
-                print(
-                    f"groundstation: the TUI is not available ({e}); use --headless SCRIPT",
-                    file=sys.stderr,
-                )
-                return 2
-            title = "quadlink — emulator" if emulator is not None else "quadlink"
-            run_tui(client, title=title)
-    except KeyboardInterrupt:
-        print("interrupted: stopping", file=sys.stderr)
-        status = 130
-    finally:
-        run = client.stop()
-        if emulator is not None:
-            emulator.close()
-        if run is not None and script is None:
-            print(f"log {run.log_path}")
-    return status
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -236,14 +36,19 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--emulate", action="store_true", help="fly the emulator (firmware-emu serve)")
-    p.add_argument("--vehicles", type=int, default=2, help="with --emulate (default 2)")
+    p.add_argument("--vehicles", type=int, default=None, help="with --emulate (default 2)")
     p.add_argument(
         "--calibration-s",
         type=float,
-        default=5.0,
+        default=None,
         help="with --emulate: IMU calibration delay [s] (default 5; real: 40)",
     )
-    p.add_argument("--link", default="node-to-node", help="with --emulate: link preset")
+    p.add_argument(
+        "--link",
+        default=None,
+        choices=LINK_PRESETS,
+        help="with --emulate: XBee link model preset (default node-to-node)",
+    )
     p.add_argument(
         "--firmware",
         default=None,
@@ -251,7 +56,17 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --emulate: the vehicles run this AVR ELF under simavr (firmware-emu serve "
         "--firmware) instead of the firmware twin; the ELF calibrates as it was built",
     )
-    p.add_argument("--seed", type=int, default=0, help="with --emulate")
+    p.add_argument("--seed", type=int, default=None, help="with --emulate (default 0)")
+    p.add_argument(
+        "--fault",
+        action="append",
+        default=[],
+        metavar="SPEC",
+        help="with --emulate: a fault the emulator applies (firmware-emu serve --fault), "
+        "repeatable: KIND[=VALUE][@WHEN][:VEHICLE], e.g. loss=5%%, ber=1e-4, latency=20ms±5ms, "
+        "outage@30s+3s:quad1, outage@~60s+2s (random), mocap-dropout@40s+2s:quad2, restart@60s; "
+        "checked before anything starts, shown in each vehicle's link panel",
+    )
     p.add_argument(
         "--port",
         action="append",
@@ -279,7 +94,21 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="URL",
         help="MAVLink bridge to ground control stations, pymavlink's syntax: "
-        "udpout:127.0.0.1:14550, udpin:0.0.0.0:14550, tcpin:0.0.0.0:5760",
+        "udpout:127.0.0.1:14550, udpin:127.0.0.1:14550, tcpin:127.0.0.1:5760. Loopback only "
+        "unless --mavlink-remote (udpin:0.0.0.0:… is refused without it)",
+    )
+    p.add_argument(
+        "--mavlink-key",
+        default=None,
+        metavar="FILE|NAME",
+        help="require MAVLink 2 signing with this key file (or NAME in ~/.config/quadlink/keys; "
+        "make one: groundstation keys new NAME): unsigned and replayed messages are refused",
+    )
+    p.add_argument(
+        "--mavlink-remote",
+        action="store_true",
+        help="let the MAVLink bridge listen on or talk to other machines (warned about "
+        "without --mavlink-key)",
     )
     p.add_argument("--protocol", action="append", default=[], metavar="[NAME=]v1|v2")
     p.add_argument("--rate", type=float, default=20.0, help="HL loop rate [Hz] (default 20)")
@@ -325,11 +154,19 @@ def build_parser() -> argparse.ArgumentParser:
     log_sub = log.add_subparsers(dest="log_command", required=True)
     info = log_sub.add_parser("info", help="summary of a log")
     info.add_argument("log")
-    info.set_defaults(func=_cmd_log_info)
     from groundstation.cli.logs import register
 
-    register(sub, log_sub)  # log recover, plot, replay (groundstation/cli/logs.py)
+    register(sub, log_sub)  # log info, recover, plot, replay (groundstation/cli/logs.py)
+    from groundstation.cli.keys import register as register_keys
+
+    register_keys(sub)  # keys new, show, provision (groundstation/cli/keys.py)
     return p
+
+
+def _fly(args: argparse.Namespace) -> int:
+    from groundstation.cli.launch import fly
+
+    return fly(args)
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -340,6 +177,11 @@ def _main(argv: Sequence[str] | None) -> int:
     except (UsageError, ValueError) as e:
         print(f"groundstation: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        raise  # stdout's reader gone: `run_piped` ends quietly (141)
+    except OSError as e:  # a file or port the checks could not foresee: say which, no traceback
+        print(f"groundstation: {e}", file=sys.stderr)
+        return 1
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,77 +1,85 @@
-"""The MAVLink bridge's shell: the pymavlink connection (`udpout:`, `udpin:`, `tcpin:` …).
+"""The bridge's shell: the socket (`transport`), a MAVLink 2 parser per client and one
+encoder per vehicle (each vehicle is its own MAVLink system, with its own sequence numbers and
+signing stream).
 
-`MavlinkLink` owns the connection (`pymavlink.mavutil.mavlink_connection`, non-blocking: the
-runtime's loop selects on `fileno()` and polls it with its other input), a MAVLink 2 parser for
-what clients send, and one encoder per vehicle (each vehicle is its own MAVLink system, so each
-has its own sequence numbers). It decides nothing: `MavlinkBridge` does.
+`MavlinkLink.poll()` returns every message received with its source address ("udp HOST:PORT");
+the messages keep their raw frame (`get_msgbuf()`) for the signing check, which is the bridge's
+(`groundstation.mavlink.signing`): the parsers verify nothing. With a key, `send` signs what it
+packs (pymavlink's signing, the timestamp kept at least the wall clock's, as MAVProxy does). It
+decides nothing: `MavlinkBridge` does.
 """
 
 from __future__ import annotations
 
-import contextlib
+import time
 from collections.abc import Iterable
 from typing import Any
 
-from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
 
-from groundstation.mavlink.bridge import COMPONENT_ID, Outgoing
-from groundstation.mavlink.errors import MavlinkError
+from groundstation.keys import Secret
+from groundstation.mavlink.exposure import check_url
+from groundstation.mavlink.replies import Outgoing
+from groundstation.mavlink.signing import signing_stamp
+from groundstation.mavlink.transport import open_transport
 
-PREFIXES = ("udpout:", "udpin:", "udp:", "udpbcast:", "tcpin:", "tcp:")
-MAX_READS = 64  # reads per poll, so that a flood cannot hold the loop
+COMPONENT_ID = mav.MAV_COMP_ID_AUTOPILOT1
+MAX_PARSERS = 16  # clients with a parser of their own; the oldest is dropped beyond
 
-
-def check_url(url: str) -> str:
-    """`url` if pymavlink's connection syntax for a network link; MavlinkError otherwise."""
-    if not url.startswith(PREFIXES) or url.count(":") < 2:
-        raise MavlinkError(
-            f"--mavlink must look like udpout:HOST:PORT, udpin:HOST:PORT or tcpin:HOST:PORT "
-            f"(pymavlink's connection syntax), got {url!r}"
-        )
-    return url
+Received = tuple[Any, str]  # (a pymavlink message, its source address)
 
 
 class MavlinkLink:
     """One MAVLink connection to ground control stations, carrying every vehicle's system."""
 
-    def __init__(self, url: str, sysids: Iterable[int]) -> None:
+    def __init__(
+        self, url: str, sysids: Iterable[int], key: Secret | None = None, link_id: int = 1
+    ) -> None:
         self.url = check_url(url)
-        try:
-            self.conn: Any = mavutil.mavlink_connection(
-                url, source_system=1, source_component=COMPONENT_ID, dialect="common"
-            )
-        except OSError as e:
-            raise MavlinkError(f"cannot open MAVLink link {url}: {e}") from None
-        self.parser = mav.MAVLink(None, srcSystem=255, srcComponent=0)
-        self.parser.robust_parsing = True
+        self.transport = open_transport(url, gated=key is not None)
+        self.parsers: dict[str, Any] = {}
         self.encoders = {i: mav.MAVLink(None, srcSystem=i, srcComponent=COMPONENT_ID)
                          for i in sysids}  # fmt: skip
+        self.signed = key is not None
+        if key is not None:
+            for enc in self.encoders.values():
+                enc.signing.secret_key = key.reveal()
+                enc.signing.sign_outgoing = True
+                enc.signing.link_id = link_id
         self.rx_msgs = 0
         self.tx_msgs = 0
         self.bad = 0
-        self.write_errors = 0
+
+    @property
+    def write_errors(self) -> int:
+        return self.transport.write_errors
 
     def fileno(self) -> int | None:
         """What to select on (tcpin: the listening socket until a client connects)."""
-        fd = getattr(self.conn, "fd", None)
-        return fd if isinstance(fd, int) and fd >= 0 else None
+        return self.transport.fileno()
 
-    def poll(self) -> list[Any]:
-        """Every message that arrived since the last call, oldest first (never blocks)."""
-        out: list[Any] = []
-        for _ in range(MAX_READS):
+    def _parser(self, source: str) -> Any:
+        p = self.parsers.pop(source, None)
+        if p is None:
+            p = mav.MAVLink(None, srcSystem=255, srcComponent=0)
+            p.robust_parsing = True
+            if len(self.parsers) >= MAX_PARSERS:
+                del self.parsers[next(iter(self.parsers))]
+        self.parsers[source] = p  # the newest last
+        return p
+
+    def poll(self) -> list[Received]:
+        """Every message that arrived since the last call with its source, oldest first
+        (never blocks)."""
+        out: list[Received] = []
+        try:
+            chunks = self.transport.recv()
+        except OSError:
+            self.bad += 1
+            return out
+        for data, source in chunks:
             try:
-                data = self.conn.recv()
-            except (BlockingIOError, InterruptedError):
-                break
-            except OSError:
-                self.bad += 1
-                break
-            if not data:
-                break
-            try:
-                msgs = self.parser.parse_buffer(bytes(data)) or []
+                msgs = self._parser(source).parse_buffer(data) or []
             except mav.MAVError:
                 self.bad += 1
                 continue
@@ -79,25 +87,29 @@ class MavlinkLink:
                 if m.get_type() == "BAD_DATA":
                     self.bad += 1
                     continue
-                out.append(m)
+                out.append((m, source))
         self.rx_msgs += len(out)
         return out
 
-    def send(self, messages: Iterable[Outgoing]) -> None:
-        """Pack each message as its vehicle's system and write it (errors are counted: a GCS
-        that is not there yet must not stop the loop)."""
+    def send(self, messages: Iterable[Outgoing], unix_s: float | None = None) -> None:
+        """Pack each message as its vehicle's system (signed with a key) and write it, one
+        message a datagram as autopilots send them (errors are counted: a GCS that is not
+        there yet must not stop the loop)."""
+        stamp = signing_stamp(time.time() if unix_s is None else unix_s) if self.signed else 0
         for sysid, msg in messages:
             enc = self.encoders.get(sysid)
             if enc is None:
                 continue
-            data = bytes(msg.pack(enc))
-            try:
-                self.conn.write(data)  # one message a datagram, as autopilots send them
-            except OSError:
-                self.write_errors += 1
-                continue
-            self.tx_msgs += 1
+            if self.signed:
+                enc.signing.timestamp = max(enc.signing.timestamp, stamp)
+            errors = self.transport.write_errors
+            self.transport.send(bytes(msg.pack(enc)))
+            if self.transport.write_errors == errors:
+                self.tx_msgs += 1
+
+    def admit(self, source: str) -> None:
+        """`source` passed the bridge's checks: it may hear the vehicles (udpin with signing)."""
+        self.transport.admit(source)
 
     def close(self) -> None:
-        with contextlib.suppress(OSError):
-            self.conn.close()
+        self.transport.close()

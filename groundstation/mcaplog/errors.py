@@ -12,3 +12,7 @@ class UnknownTopicError(McapLogError, KeyError):
 
     def __str__(self) -> str:  # KeyError would repr() the message
         return str(self.args[0])
+
+
+class NotMcapError(McapLogError):
+    """The file is not an MCAP log at all: it does not start with the MCAP magic."""

@@ -52,7 +52,9 @@ try:  # zstandard raises its own error type on a truncated chunk
 except ImportError:  # pragma: no cover
     _ZstdError = McapError  # type: ignore[assignment,misc]
 
-_TRUNCATION_ERRORS = (McapError, struct.error, _ZstdError, EOFError, ValueError, MemoryError)
+_TRUNCATION_ERRORS = (
+    McapError, struct.error, _ZstdError, EOFError, ValueError, MemoryError, OverflowError
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -308,7 +310,9 @@ def read_messages(
     allow_truncated: bool = True,
     backend: Backend = "fast",
 ) -> Iterator[LoggedMessage]:
-    """Decoded messages of `topics` (all if None), in file order."""
+    """Decoded messages of `topics` (all if None), in file order. A message whose payload is
+    not a JSON object (corrupted inside an intact record) raises `McapLogError`, which names it
+    and the fix (`groundstation log recover` drops such messages)."""
     state: dict[str, Any] = {}
     loads = fastjson.loads if backend == "fast" else json.loads
     for ch, schema_name, (_cid, seq, log_time, pub_time, data) in _iter(
@@ -316,17 +320,31 @@ def read_messages(
     ):
         if ch.message_encoding != "json":
             raise McapLogError(f"{ch.topic}: cannot decode message encoding {ch.message_encoding}")
+        try:
+            payload = loads(data)
+        except ValueError as e:  # JSONDecodeError, UnicodeDecodeError
+            raise _corrupt(path, ch.topic, log_time, e) from None
+        if type(payload) is not dict:
+            raise _corrupt(path, ch.topic, log_time, f"a JSON {type(payload).__name__}")
         if backend == "fast":
-            yield _logged_message(ch.topic, log_time, loads(data), schema_name, pub_time, seq)
+            yield _logged_message(ch.topic, log_time, payload, schema_name, pub_time, seq)
         else:
             yield LoggedMessage(
                 topic=ch.topic,
                 log_time_ns=log_time,
-                data=loads(data),
+                data=payload,
                 schema_name=schema_name,
                 publish_time_ns=pub_time,
                 sequence=seq,
             )
+
+
+def _corrupt(path: str | os.PathLike[str], topic: str, log_time: int, why: object) -> McapLogError:
+    return McapLogError(
+        f"{path}: corrupt message on {topic} at log time {log_time / 1e9:.3f} s (its payload is "
+        f"not a JSON object: {why}); `groundstation log recover {path}` writes a copy without "
+        "the corrupt messages"
+    )
 
 
 def summary(

@@ -61,6 +61,8 @@ class EmulatorOptions:
     realtime: bool = True  # SCHED_FIFO if permitted (else normal scheduling)
     couple: str | None = None  # "UPPER:LOWER": these two carry the coupling assembly
     firmware: Path | None = None  # fly this AVR ELF under simavr (serve --firmware)
+    baud: int = 19200  # the vehicles' serial rate (the ground station's --baud) [bit/s]
+    faults: list[str] = field(default_factory=list)  # serve --fault specs (checked by `check`)
     extra: list[str] = field(default_factory=list)
 
 
@@ -120,7 +122,8 @@ class Emulator:
         cmd = [sys.executable, "-m", "firmware_emu", "serve",
                "--vehicles", str(o.vehicles), "--calibration-s", f"{o.calibration_s:g}",
                "--protocol", o.protocol, "--link", o.link, "--link-dir", str(self.link_dir),
-               "--mocap-port", str(o.mocap_port), "--seed", str(o.seed)]  # fmt: skip
+               "--mocap-port", str(o.mocap_port), "--seed", str(o.seed),
+               "--baud", str(o.baud)]  # fmt: skip
         log = o.log
         if log is not None and self.starts > 0:  # a restart must not overwrite the first log
             log = log.with_name(f"{log.stem}-{self.starts + 1}{log.suffix}")
@@ -130,7 +133,25 @@ class Emulator:
             cmd += ["--couple", o.couple]
         if o.firmware is not None:
             cmd += ["--firmware", str(o.firmware)]
+        for f in o.faults:
+            cmd += ["--fault", f]
         return cmd + list(o.extra)
+
+    def check(self, timeout: float = 60.0) -> dict[str, list[str]]:
+        """`serve --check`: the emulator checks these options and faults and starts nothing.
+        Per vehicle, the faults it will apply, described ("outage 30+3 s"); EmulatorError with
+        its refusal (what is wrong, where) if it would not start."""
+        p = subprocess.run([*self.command(), "--check"], capture_output=True, text=True,
+                           timeout=timeout, stdin=subprocess.DEVNULL)  # fmt: skip
+        if p.returncode != 0:
+            why = p.stderr.strip() or p.stdout.strip()
+            raise EmulatorError(why.removeprefix("firmware-emu serve: "))
+        faults: dict[str, list[str]] = {}
+        for line in p.stdout.splitlines():
+            head, sep, text = line.partition(": ")
+            if sep and head.startswith("fault "):
+                faults.setdefault(head.removeprefix("fault "), []).append(text)
+        return faults
 
     def start(self, timeout: float = 30.0) -> None:
         """Start and wait for "ready"; EmulatorError with its output if it does not come."""

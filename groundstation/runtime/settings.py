@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from groundstation.mavlink.settings import BridgeSettings
 from groundstation.station.validation import Geofence
 
 
@@ -31,6 +32,8 @@ class RuntimeSettings:
     # an rtprio limit), falling back to nice -10, then to normal; "nice" skips FIFO; "normal"
     # changes nothing. What was obtained is logged and shown.
     scheduling: str = "fifo"
+    # the MAVLink bridge (--mavlink): rates, loopback-only unless allowed, the signing key
+    mavlink: BridgeSettings = field(default_factory=BridgeSettings)
 
     def __post_init__(self) -> None:
         if not (1.0 <= self.rate_hz <= 200.0):

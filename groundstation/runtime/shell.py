@@ -127,7 +127,8 @@ class Runtime:
         )
         self.mavlink: MavlinkEndpoint | None = None
         if opts.mavlink_url is not None:
-            self.mavlink = MavlinkEndpoint(opts.mavlink_url, [v.name for v in opts.vehicles])
+            names = [v.name for v in opts.vehicles]
+            self.mavlink = MavlinkEndpoint(opts.mavlink_url, names, opts.settings.mavlink)
         self.log_path = opts.resolved_log_path()
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._flush_clock = 0.0

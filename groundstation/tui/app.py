@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -68,8 +68,10 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         poll_interval_s: float = 0.05,
         vehicles: tuple[str, ...] = (),
         clock: Callable[[], float] = time.monotonic,
+        faults: Mapping[str, Sequence[str]] | None = None,
     ) -> None:
         super().__init__()
+        self.faults = dict(faults or {})  # per vehicle, the emulator's --faults (link panel)
         self.clock = clock  # wall clock for "how long since the runtime spoke" only
         self.client = client
         self.title = title

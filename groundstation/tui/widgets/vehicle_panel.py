@@ -9,6 +9,7 @@ the stylesheet makes loud.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 from rich.text import Span, Text
 from textual.app import ComposeResult
@@ -38,6 +39,7 @@ def link_text(
     mocap_age_s: float | None = None,
     bar_width: int = 12,
     mocap_rate_hz: float | None = None,
+    faults: Sequence[str] = (),
 ) -> Text:
     label, style = LINK_STATE_STYLE.get(link.state, (link.state, "bold yellow"))
     t = Text.assemble(("LINK ", "bold"), (short_url(link.url), "bold"), "  ", (label, style))
@@ -84,6 +86,9 @@ def link_text(
     if link.state != "connected" and link.last_error:
         t.append("\n  ")
         t.append(link.last_error[:60], "bold red")
+    if faults:  # injected by the emulator (--fault): what this link and body are put through
+        t.append("\n  ")
+        t.append_text(kv("faults ", " · ".join(faults), "bold magenta"))
     return t
 
 
@@ -290,8 +295,10 @@ class VehiclePanel(Vertical):
             link = self.query_one(".link", Section)
         except NoMatches:  # not composed yet (a snapshot raced the mount): on_mount shows it
             return
+        faults = getattr(self.app, "faults", {}).get(self.vehicle, ())
+        rate = v.mocap_rate_hz
         link.show(
-            link_text(v.link, v.telemetry_age_s, v.mocap_age_s, mocap_rate_hz=v.mocap_rate_hz)
+            link_text(v.link, v.telemetry_age_s, v.mocap_age_s, mocap_rate_hz=rate, faults=faults)
         )
         self.query_one(".vehicle", Section).show(vehicle_text(v))
         self.query_one(".flight", Section).show(flight_text(v))

@@ -11,7 +11,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from groundstation.bus import EventRecord, RequestResult, VehicleAction
-from groundstation.mavlink.bridge import CUSTOM_MODES, MavlinkBridge, statustext, system_status
+from groundstation.mavlink.bridge import MavlinkBridge
 from groundstation.mavlink.frames import (
     frd_offset_to_ned,
     ned_to_world,
@@ -19,6 +19,8 @@ from groundstation.mavlink.frames import (
     yaw_ned_to_world,
     yaw_world_to_ned,
 )
+from groundstation.mavlink.replies import statustext
+from groundstation.mavlink.streams import CUSTOM_MODES, system_status
 from groundstation.mocap.frame import MocapFrame
 from groundstation.protocol import v2
 from groundstation.protocol.messages import (
