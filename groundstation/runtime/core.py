@@ -209,7 +209,7 @@ class StationCore:
         for v in self.v.values():
             quiet = v.watch.check(t) if v.connected() else None
             if quiet is not None:
-                v.last_error = f"no frame for {quiet.quiet_s:.2f} s (port open)"
+                v.last_error = f"no telemetry for {quiet.quiet_s:.2f} s (port open)"
                 self.journal.event(t, "error", f"{v.name}: link lost ({v.last_error})", v.name)
             for seq, p in list(v.pending.items()):
                 if t - p.sent_t < s.command_retry_s:

@@ -76,11 +76,11 @@ class Downlink:
             return
         for msg in v.decoder.feed(data):
             v.rx_frames.add(t)
-            back = v.watch.heard(t)
-            if back is not None:
-                msg_up = f"{v.name}: link up again (frames after {back.quiet_s:.2f} s)"
-                self.journal.event(t, "info", msg_up, v.name)
             if isinstance(msg, Telemetry):
+                back = v.watch.heard(t)  # the 10 Hz stream (an echoed heartbeat is not one)
+                if back is not None:
+                    msg_up = f"{v.name}: link up again (telemetry after {back.quiet_s:.2f} s)"
+                    self.journal.event(t, "info", msg_up, v.name)
                 self._telemetry(t, v, msg)
             elif isinstance(msg, CommandAck):
                 self._ack(t, v, msg)

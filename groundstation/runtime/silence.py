@@ -1,13 +1,14 @@
 """Link loss seen from the frames: a vehicle whose port is open but that has stopped talking.
 
 A port that closes or fails is lost at once (`runtime.links`). A vehicle whose firmware hangs
-keeps its port open and goes quiet: it sends telemetry at 10 Hz and a heartbeat at 1 Hz, so
-``timeout_s`` (0.3 s: three telemetry periods) without one good frame is a lost link, as a
-ground station that watches heartbeats would call it. The APM's watchdog resets a hung loop
-after 64 ms and its telemetry is back about 0.4 s after the last frame before the hang
-(measured on the ELF under simavr), so the hang shows as link lost, then the reboot as a
-watchdog reset in the telemetry. The watch starts at the first frame: a vehicle that has never
-spoken is "connected, waiting for frames", not lost.
+keeps its port open and goes quiet: it sends telemetry at 10 Hz, so ``timeout_s`` (0.3 s:
+three telemetry periods) without a telemetry frame is a lost link, as a ground station that
+watches heartbeats would call it. Heartbeats and acks do not count: a port that echoes the
+station's own frames (pyserial's loop://) would otherwise seem alive. The APM's watchdog resets
+a hung loop after 64 ms and its telemetry is back about 0.4 s after the last frame before the
+hang (measured on the ELF under simavr), so the hang shows as link lost, then the reboot as a
+watchdog reset in the telemetry. The watch starts at the first telemetry frame: a vehicle that
+has never sent one (a v1 vehicle sends none) is "connected", not lost.
 
 Pure: times are arguments; `FrameWatch.check` returns the transition for the caller to report.
 """
@@ -29,7 +30,7 @@ class SilenceChange:
 
 
 class FrameWatch:
-    """When a vehicle's good frames stop for longer than ``timeout_s`` [s], and start again."""
+    """When a vehicle's telemetry stops for longer than ``timeout_s`` [s], and starts again."""
 
     def __init__(self, timeout_s: float = DEFAULT_TIMEOUT_S) -> None:
         if not timeout_s > 0.0:
@@ -40,7 +41,7 @@ class FrameWatch:
         self.silences = 0  # how many times it went silent
 
     def heard(self, t: float) -> SilenceChange | None:
-        """A good frame arrived at ``t``; the end of a silence if there was one."""
+        """A telemetry frame arrived at ``t``; the end of a silence if there was one."""
         prev, self.last_frame_t = self.last_frame_t, t
         if not self.silent:
             return None

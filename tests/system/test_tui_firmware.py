@@ -147,7 +147,7 @@ async def test_operator_flies_one_chip_and_sees_its_watchdog_reset(rig: Rig) -> 
     assert rig.mode() in ("CALIBRATING", "DISARMED")
     lines = list(app.event_log.lines_plain)
     # the silence first, as link lost (0.3 s without a frame on the open pty), then the reboot
-    lost = [i for i, line in enumerate(lines) if "quad1: link lost (no frame" in line]
+    lost = [i for i, line in enumerate(lines) if "quad1: link lost (no telemetry" in line]
     wdt = [i for i, line in enumerate(lines) if "WATCHDOG" in line.upper()]
     assert lost and wdt and lost[-1] < wdt[-1], lines[-10:]
     assert any("quad1: link up again" in line for line in lines[lost[-1] :]), lines[-10:]

@@ -38,14 +38,14 @@ def test_a_silent_vehicle_on_an_open_port_shows_as_link_lost_then_up_again() -> 
     assert v.link.state == "connected"
     r.step(), r.step()  # 0.35 s
     events = [(e.level, e.message) for e in r.core.drain()[0] if "link" in e.message]
-    assert events == [("error", "quad1: link lost (no frame for 0.35 s (port open))")]
+    assert events == [("error", "quad1: link lost (no telemetry for 0.35 s (port open))")]
     (v,) = r.core.snapshot(r.t, 0.0, 0.0).vehicles
     assert v.link.state == "lost" and "port open" in v.link.last_error
     r.step(), r.step()
     assert not [e for e in r.core.drain()[0] if "link" in e.message]  # said once
     r.tlm()  # the vehicle is back (a reboot, say)
     events = [e.message for e in r.core.drain()[0] if "link" in e.message]
-    assert events == ["quad1: link up again (frames after 0.45 s)"]
+    assert events == ["quad1: link up again (telemetry after 0.45 s)"]
     (v,) = r.core.snapshot(r.t, 0.0, 0.0).vehicles
     assert v.link.state == "connected"
 
@@ -55,3 +55,15 @@ def test_a_vehicle_that_never_spoke_is_not_called_lost() -> None:
     for _ in range(40):  # 2 s, nothing from the vehicle
         r.step()
     assert not [e for e in r.core.drain()[0] if "link lost" in e.message]
+
+
+def test_heartbeats_alone_do_not_keep_or_start_the_watch() -> None:
+    # a port that echoes the station's own frames (loop://) hears its 1 Hz heartbeats
+    r = Rig()
+    r.core.drain()
+    for _ in range(60):  # 3 s of the station's own frames coming back
+        r.step()
+        r.core.on_rx(r.t, "quad1", r.core.take_output(r.t, "quad1"))
+    assert not [e for e in r.core.drain()[0] if "link" in e.message]
+    (v,) = r.core.snapshot(r.t, 0.0, 0.0).vehicles
+    assert v.link.state == "connected"
