@@ -40,7 +40,7 @@ sleep 1
 emulator restart                       # a new pty behind the same symlink
 wait link quad1 connected timeout=3
 wait mode quad1 idle timeout=3         # the vehicle rebooted unarmed: station idle
-check failsafe quad1 NONE              # the fresh boot's failsafe stage is shown
+wait failsafe quad1 NONE timeout=3     # the fresh boot's failsafe stage, once it reports
 wait ready quad1 timeout=30
 arm quad1
 goto quad1 0.5 0 0.8
@@ -75,7 +75,9 @@ def test_emulator_killed_mid_flight_and_restarted(tmp_path: Path) -> None:
     assert res.ok, text
     assert summ is not None and summ.error is None and summ.reconnects == {"quad1": 1}
     assert emu.starts == 2
-    assert "vehicle not armed" in text and "station idle" in text
+    # idle either because the fresh boot reported itself disarmed, or (when the restarted
+    # emulator's motion capture came back before the port reopened) because it was seen landed
+    assert ("vehicle not armed" in text and "station idle" in text) or "land -> idle" in text
     # -- the log: complete, no gap in the decisions, and no gap longer than the outage ---
     s = summary(log)
     assert s.complete
