@@ -9,6 +9,7 @@ flight script.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from dataclasses import dataclass, field, replace
@@ -238,12 +239,21 @@ def fly(args: argparse.Namespace) -> int:
         settings=p.settings,
         log_path=str(p.log),
         pair=p.pair,
+        log_metadata=_fault_metadata(p),
     )
     print(f"runtime: {p.settings.rate_hz:g} Hz, log {p.log}; links: "
           + ", ".join(f"{n}={ports[n]} ({p.protos[n]})" for n in p.names), flush=True)  # fmt: skip
     if p.faults:
         print("faults: " + "; ".join(f"{n}: {', '.join(d)}" for n, d in p.faults.items()))
     return _run(args, p, opts, emulator, RuntimeProcess)
+
+
+def _fault_metadata(p: FlightPlan) -> tuple[tuple[str, str], ...]:
+    """The emulator's --fault specs and what each vehicle gets, for the station's own log."""
+    specs = [] if p.emulator is None else list(p.emulator.faults)
+    if not specs:
+        return ()
+    return (("faults", " ".join(specs)), ("fault_lines", json.dumps(p.faults)))
 
 
 def _run(args: argparse.Namespace, p: FlightPlan, opts: Any, emulator: Any, process: Any) -> int:

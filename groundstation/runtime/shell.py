@@ -85,6 +85,8 @@ class RuntimeOptions:
     log_path: str | None = None  # default: logs/gs-YYYYmmdd-HHMMSS.mcap
     duration_s: float | None = None  # stop by itself after this long (benchmarks)
     pair: PairConfig | None = None  # the coupling pair (scenarios), if the vehicles carry one
+    # more of the log's "quadlink" metadata (the emulator's --fault specs, say)
+    log_metadata: tuple[tuple[str, str], ...] = ()
 
     def ids(self) -> dict[int, str]:
         if self.mocap_ids:
@@ -143,6 +145,7 @@ class Runtime:
                 "links": ", ".join(f"{lk.name}={lk.url} ({lk.protocol})" for lk in opts.links),
                 "mocap": opts.mocap_url or "",
                 "mavlink": opts.mavlink_url or "",
+                **dict(opts.log_metadata),
             },
         )
         self.outbox = Outbox(conn)

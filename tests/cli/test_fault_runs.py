@@ -153,3 +153,6 @@ def test_groundstation_emulate_with_an_outage(tmp_path: Path) -> None:
     assert gaps["quad2"] < 0.6, gaps
     meta = _metadata(tmp_path / "gs-emu.mcap")
     assert json.dumps(meta["faults"]) == json.dumps("outage@3s+1.5s:quad1 ber=1e-5")
+    gs_meta = _metadata(tmp_path / "gs.mcap")  # the station's own log records them too
+    assert gs_meta["faults"] == "outage@3s+1.5s:quad1 ber=1e-5"
+    assert "outage 3+1.5 s" in json.loads(gs_meta["fault_lines"])["quad1"]
