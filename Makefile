@@ -59,3 +59,5 @@ bench: $(STAMP)
 clean:
 	$(MAKE) -C firmware clean
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
+
+include fuzzing/fuzz.mk

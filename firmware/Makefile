@@ -141,6 +141,41 @@ $(BENCH_ELF): $(AVRDIR)/bench/cycles_main.o $(CORE_OBJ)
 cycles: $(BENCH_ELF)
 	@$(PYTHON) ../benchmarks/firmware_cycles.py --elf $(BENCH_ELF) --budget-pct $(CYCLE_BUDGET_PCT)
 
+# ---------------------------------------------------------------- authenticated frames (PROTOCOL.md)
+#   make bench-auth / cycles-auth   the cycle harness with authentication on (-DQL_BENCH_AUTH)
+#   make mac-bench                  the MAC candidates' cycles (bench/mac_bench.cpp), for
+#                                   ../benchmarks/auth_cost.py
+#   make eeprom KEY=FILE VEHICLE=NAME   the vehicle's EEPROM key record as build/avr/NAME.eep
+#                                   (groundstation keys provision; flash it with avrdude -U eeprom:w:...)
+BENCH_AUTH_ELF := $(AVRDIR)/bench_auth.elf
+MAC_ELF := $(AVRDIR)/mac_bench.elf
+EEP_PYTHON ?= ../.venv/bin/python
+
+.PHONY: bench-auth cycles-auth mac-bench eeprom
+
+bench-auth: $(BENCH_AUTH_ELF)
+
+$(AVRDIR)/bench/cycles_auth.o: bench/cycles_main.cpp bench/uart0.h $(CORE_HDR) | $(AVRDIR)/bench
+	@$(if $(V),:,echo '  CXX     $@')
+	$(Q)$(CXX) $(CXXFLAGS) -DQL_BENCH_AUTH -Werror -Icore -c $< -o $@
+
+$(BENCH_AUTH_ELF): $(AVRDIR)/bench/cycles_auth.o $(CORE_OBJ)
+	@$(if $(V),:,echo '  LD      $@')
+	$(Q)$(CXX) $(LDFLAGS) -o $@ $^ -lm
+
+cycles-auth: $(BENCH_AUTH_ELF)
+	@$(PYTHON) ../benchmarks/firmware_cycles.py --elf $(BENCH_AUTH_ELF) --budget-pct $(CYCLE_BUDGET_PCT)
+
+mac-bench: $(MAC_ELF)
+
+$(MAC_ELF): $(AVRDIR)/bench/mac_bench.o $(CORE_OBJ)
+	@$(if $(V),:,echo '  LD      $@')
+	$(Q)$(CXX) $(LDFLAGS) -o $@ $^ -lm
+
+eeprom: | $(AVRDIR)
+	@test -n "$(KEY)" -a -n "$(VEHICLE)" || { echo "usage: make eeprom KEY=path/to/NAME.key VEHICLE=NAME"; exit 2; }
+	$(Q)$(EEP_PYTHON) -m groundstation keys provision $(VEHICLE) --key $(KEY) --eep $(AVRDIR)/$(VEHICLE).eep
+
 # ---------------------------------------------------------------- simavr watchdog proof
 # the firmware's own board/watchdog.o (same object as in the ELF above), no Arduino core
 $(AVRDIR)/bench/wdt_test.o: board/watchdog.h
@@ -204,3 +239,5 @@ $(AVRDIR) $(AVRDIR)/core $(AVRDIR)/board $(AVRDIR)/arduino $(AVRDIR)/bench $(HOS
 
 clean:
 	rm -rf $(BUILD)
+
+include fuzz/fuzz.mk

@@ -19,6 +19,7 @@
 
 #include "board/board.h"
 #include "board/esc.h"
+#include "board/keystore.h"
 #include "board/mpu6000.h"
 #include "board/watchdog.h"
 #include "core/comms.h"
@@ -67,6 +68,12 @@ void setup() {
     ql_fw_init(&fw, &kParams, QL_PROTOCOL, t_prev, 10.0f, 1.0f, XBEE_BAUD, 3.0f);
     /* telemetry tells the ground why this boot happened (watchdog, brown-out, reset pin) */
     ql_fw_set_reset_cause(&fw, reset_cause_code());
+    { /* authenticated frames only, if a key was provisioned into EEPROM (board/keystore.h) */
+        uint8_t rec[QL_AUTH_RECORD_LEN];
+        keystore_read(rec);
+        ql_fw_auth_from_record(&fw, rec);
+        memset(rec, 0, sizeof rec);
+    }
     /* last: mpu_init() takes ~200 ms of delays; until here the ESCs sit at pulse_off, so a
      * hang in setup() cannot fly away. (.init3 disabled a watchdog left on by a WDT reset.) */
     wdt_start();

@@ -9,6 +9,9 @@
  * ("core": the sensor-to-actuator path); then, as the sketch does after the ESC write, encode
  * what was captured (quantisation, CRC, framing).
  * Results go to UART0, which simavr prints; benchmarks/firmware_cycles.py parses the line.
+ * Built with -DQL_BENCH_AUTH (make bench-auth / cycles-auth), the firmware takes authenticated
+ * frames only (core/auth.h) and every frame fed is sealed with a fresh counter, so the
+ * iteration includes the tag check (firmware/PROTOCOL.md "Authenticated frames").
  */
 #include <avr/interrupt.h>
 #include <avr/io.h>
@@ -16,6 +19,8 @@
 
 #include "uart0.h"
 #include "../board/esc.h"
+#include <string.h>
+
 #include "../core/comms.h"
 #include "../core/crc16.h"
 #include "../core/estimator.h"
@@ -59,6 +64,26 @@ static QlEstimator est;
 static uint8_t tx[QL_OUTGOING_MAX + 4 * QL_ACK_FRAME_LEN];
 static volatile uint16_t sink_ocr[4];
 static uint32_t overhead;
+
+#ifdef QL_BENCH_AUTH
+static const uint8_t kBenchKey[QL_MAC_KEY_LEN] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+static QlChaskeyKey bench_key;
+static uint32_t bench_counter = 1;
+#define QL_BENCH_EXTRA QL_AUTH_LEN
+#else
+#define QL_BENCH_EXTRA 0
+#endif
+
+/* the frame the ground would send: plain, or sealed with the next counter (QL_BENCH_AUTH) */
+static uint8_t ground_frame(uint8_t id, uint8_t seq, const uint8_t* plain, uint8_t* out) {
+#ifdef QL_BENCH_AUTH
+    return ql_auth_build_frame(&bench_key, id, seq, plain + 4, plain[1], bench_counter++, out);
+#else
+    (void)id, (void)seq;
+    memcpy(out, plain, (size_t)(QL_OVERHEAD + plain[1]));
+    return (uint8_t)(QL_OVERHEAD + plain[1]);
+#endif
+}
 
 struct Split {
     uint32_t total, core, rx, est, cap, step, out;
@@ -109,14 +134,25 @@ int main(void) {
     ql_est_init(&est, 1.0f, 0.0f);
     uint32_t t = 1000u;
     ql_fw_init(&fw, &params, QL_PROTO_V2, t, 10.0f, 1.0f, 19200u, 3.0f);
+#ifdef QL_BENCH_AUTH
+    ql_chaskey_schedule(&bench_key, kBenchKey);
+    ql_fw_set_auth(&fw, kBenchKey, 0);
+#endif
     int16_t raw[7] = {0, 0, 4096, 0, 0, 0, 0};
-    uint8_t frame[QL_OVERHEAD + QL_LEN_SETPOINT];
+    uint8_t plain[QL_OVERHEAD + QL_LEN_SETPOINT];
+    uint8_t frame[QL_OVERHEAD + QL_LEN_SETPOINT + QL_BENCH_EXTRA];
     Split sp;
     QlSetpointWire w = {0, 0, 0, 11000, 0};
-    uint8_t len = ql_v2_encode_setpoint(&w, 0, frame);
-    for (uint8_t i = 0; i < 20; i++, t += 5000u) iteration(t, frame, len, raw, &sp);
-    uint8_t arm[QL_OVERHEAD + QL_LEN_COMMAND];
-    uint8_t alen = ql_v2_encode_command(QL_CMD_ARM, 1, arm);
+    ql_v2_encode_setpoint(&w, 0, plain);
+    uint8_t len;
+    for (uint8_t i = 0; i < 20; i++, t += 5000u) {
+        len = ground_frame(QL_ID_SETPOINT, 0, plain, frame);
+        iteration(t, frame, len, raw, &sp);
+    }
+    uint8_t arm_plain[QL_OVERHEAD + QL_LEN_COMMAND];
+    uint8_t arm[QL_OVERHEAD + QL_LEN_COMMAND + QL_BENCH_EXTRA];
+    ql_v2_encode_command(QL_CMD_ARM, 1, arm_plain);
+    uint8_t alen = ground_frame(QL_ID_COMMAND, 1, arm_plain, arm);
     ql_fw_receive(&fw, t, arm, alen, tx, sizeof tx);
     uint8_t mode_after_arm = fw.ap.mode;
 
@@ -130,7 +166,8 @@ int main(void) {
         w.yaw_cdeg = rnd(18000);
         w.thrust_dus = (uint16_t)(15000 + rnd(3000));
         w.yaw_mocap_cdeg = rnd(18000);
-        len = ql_v2_encode_setpoint(&w, (uint8_t)i, frame);
+        ql_v2_encode_setpoint(&w, (uint8_t)i, plain);
+        len = ground_frame(QL_ID_SETPOINT, (uint8_t)i, plain, frame);
         for (uint8_t k = 0; k < 7; k++) raw[k] = (int16_t)(rnd(400) + (k == 2 ? 4096 : 0));
         iteration(t, frame, len, raw, &sp);
         n++;

@@ -2,6 +2,8 @@
 
 #include "qlmath.h"
 
+#define QL_SP_AGE_MAX_US (1ul << 29)
+
 static uint32_t s_to_us(float s) { return ql_gt(s, 0.0f) ? (uint32_t)(s * 1e6f + 0.5f) : 0u; }
 
 static void set_off(QlAutopilot* ap) {
@@ -68,6 +70,8 @@ void ql_ap_handle_setpoint(QlAutopilot* ap, uint32_t t_us, const QlSetpoint* sp)
     ap->yaw = ql_wrap_angle(sp->yaw_mocap);
     ap->yaw_t_us = t_us;
     ap->has_yaw_t = true;
+    /* armed, a set point restarts the link-loss clock (see update_failsafe) */
+    if (ap->mode == QL_MODE_ARMED) ap->t_armed_us = t_us;
     if (ap->failsafe == QL_FS_LEVEL_DESCEND) ap->failsafe = QL_FS_NONE;
 }
 
@@ -113,9 +117,12 @@ QlAckWire ql_ap_handle_command(QlAutopilot* ap, uint32_t t_us, uint8_t kind) {
 
 static void update_failsafe(QlAutopilot* ap, uint32_t t_us) {
     const QlParams* pr = ap->p;
-    uint32_t ref = ap->t_armed_us;
-    if (ap->has_sp && ql_dt_us(ap->t_valid_us, ap->t_armed_us) > 0) ref = ap->t_valid_us;
-    int32_t silent = ql_dt_us(t_us, ref);
+    /* The later of arming and the last valid set point (the twin's max(t_valid, t_armed)):
+     * t_armed_us is set on arming and moved by each set point accepted while armed, so the
+     * silence is a difference of two recent times. Comparing t_valid with t_armed instead
+     * wrapped: a set point 35.8 min older than the arming (or an armed time past 35.8 min)
+     * made the silence negative and the failsafe never fired (found by firmware/fuzz). */
+    int32_t silent = ql_dt_us(t_us, ap->t_armed_us);
     if (silent >= (int32_t)ap->fs_off_us) {
         ap->failsafe = QL_FS_MOTORS_OFF;
         ap->mode = QL_MODE_DISARMED;
@@ -144,6 +151,10 @@ const float* ql_ap_step(QlAutopilot* ap, uint32_t t_us, const QlImuSample* imu) 
     ap->t_prev_us = t_us;
     ap->loops++;
     note_time(ap, t_us);
+    /* The last set point's time stays within the clock's wrap-safe span: its age saturates
+     * at 2^29 us (8.9 min; telemetry clamps the age at 65.5 s anyway). Without this, a set
+     * point 35.8 min old read as new again (telemetry age 0 ms; found by firmware/fuzz). */
+    if (ap->has_sp && ql_dt_us(t_us, ap->t_valid_us) > (int32_t)QL_SP_AGE_MAX_US) ap->t_valid_us = t_us - QL_SP_AGE_MAX_US;
     const float g = pr->gyro_range_rad_s;
     float raw[5] = {
         ql_wrap_angle(ql_finitef(imu->roll)),

@@ -108,6 +108,22 @@ void ql_fw_set_reset_cause(QlFirmware* fw, uint8_t cause) {
     fw->reset_cause = QL_RESET_VALID(cause) ? cause : (uint8_t)QL_RESET_POWER_ON;
 }
 
+void ql_fw_set_auth(QlFirmware* fw, const uint8_t key[QL_MAC_KEY_LEN], uint32_t floor) {
+    if (fw->protocol != QL_PROTO_V2) return;
+    ql_auth_init(&fw->auth, key, floor);
+    ql_v2_set_auth(&fw->dec.v2, &fw->auth);
+}
+
+bool ql_fw_auth_from_record(QlFirmware* fw, const uint8_t rec[QL_AUTH_RECORD_LEN]) {
+    uint8_t key[QL_MAC_KEY_LEN];
+    uint32_t floor;
+    if (fw->protocol != QL_PROTO_V2 || !ql_auth_record_parse(rec, key, &floor)) return false;
+    ql_fw_set_auth(fw, key, floor);
+    volatile uint8_t* k = key; /* clear the stack copy (a plain memset may be optimised away) */
+    for (uint8_t i = 0; i < QL_MAC_KEY_LEN; i++) k[i] = 0;
+    return true;
+}
+
 const QlCounters* ql_fw_counters(const QlFirmware* fw) {
     return fw->protocol == QL_PROTO_V2 ? &fw->dec.v2.c : &fw->dec.v1.c;
 }

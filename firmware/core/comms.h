@@ -66,6 +66,7 @@ struct QlFirmware {
     uint32_t t_rx_us;
     QlOutgoing out;
     uint8_t reset_cause;           /* QL_RESET_*: why the MCU last reset (telemetry flags bits 3-4) */
+    QlAuthRx auth;                 /* authenticated frames (auth.h), used once ql_fw_set_auth is called */
 };
 
 void ql_fw_init(QlFirmware* fw, const QlParams* p, uint8_t protocol, uint32_t t_boot_us,
@@ -89,6 +90,12 @@ bool ql_fw_outgoing_capture(QlFirmware* fw, uint32_t t_us);
 size_t ql_fw_outgoing_encode(QlFirmware* fw, uint8_t* out);
 /* The telemetry snapshot at t, as on the wire (advances the loop-rate window). */
 void ql_fw_telemetry(QlFirmware* fw, uint32_t t_us, QlTelemetryWire* out);
+/* Authenticated frames (auth.h; v2 only): from now on only frames sealed with `key` and a
+ * counter above `floor` (then above the highest accepted) are taken. ql_fw_auth_from_record
+ * does it from the EEPROM record (auth.h) and returns false, leaving auth off, if the record
+ * is not valid (erased EEPROM: an unprovisioned vehicle stays unauthenticated). */
+void ql_fw_set_auth(QlFirmware* fw, const uint8_t key[QL_MAC_KEY_LEN], uint32_t floor);
+bool ql_fw_auth_from_record(QlFirmware* fw, const uint8_t rec[QL_AUTH_RECORD_LEN]);
 const QlCounters* ql_fw_counters(const QlFirmware* fw);
 static inline const float* ql_fw_step(QlFirmware* fw, uint32_t t_us, const QlImuSample* imu) {
     return ql_ap_step(&fw->ap, t_us, imu);

@@ -70,6 +70,7 @@ EXPORT size_t ql_host_sizeof(int what) {
         case 5: return sizeof(QlStatus);
         case 6: return sizeof(QlCounters);
         case 7: return sizeof(QlEstimator);
+        case 8: return sizeof(QlAuthRx);
         default: return 0;
     }
 }
@@ -108,6 +109,29 @@ EXPORT size_t ql_host_v2_encode_setpoint(const int16_t* f, uint8_t seq, uint8_t*
     return ql_v2_encode_setpoint(&w, seq, out);
 }
 EXPORT uint16_t ql_host_crc16(const uint8_t* data, size_t n) { return ql_crc16(data, n); }
+
+/* ---------------------------------------------------------------- MACs and authenticated frames */
+EXPORT void ql_host_chaskey(const uint8_t* key16, int rounds, const uint8_t* m, size_t n, uint8_t* tag16) {
+    QlChaskeyKey k;
+    ql_chaskey_schedule(&k, key16);
+    ql_chaskey(&k, (uint8_t)rounds, m, n, tag16);
+}
+EXPORT uint64_t ql_host_siphash24(const uint8_t* key16, const uint8_t* m, size_t n) { return ql_siphash24(key16, m, n); }
+EXPORT size_t ql_host_auth_build_frame(const uint8_t* key16, uint8_t id, uint8_t seq, const uint8_t* payload,
+                                       uint8_t len, uint32_t counter, uint8_t* out) {
+    QlChaskeyKey k;
+    ql_chaskey_schedule(&k, key16);
+    return ql_auth_build_frame(&k, id, seq, payload, len, counter, out);
+}
+/* a: caller-owned storage of ql_host_sizeof(8) bytes, kept alive as long as d */
+EXPORT void ql_host_v2_set_auth(QlV2Decoder* d, QlAuthRx* a, const uint8_t* key16, uint32_t floor) {
+    ql_auth_init(a, key16, floor);
+    ql_v2_set_auth(d, a);
+}
+EXPORT uint32_t ql_host_auth_highest(const QlAuthRx* a) { return a->highest; }
+EXPORT void ql_host_fw_set_auth(QlFirmware* fw, const uint8_t* key16, uint32_t floor) { ql_fw_set_auth(fw, key16, floor); }
+EXPORT int ql_host_fw_auth_from_record(QlFirmware* fw, const uint8_t* rec) { return ql_fw_auth_from_record(fw, rec); }
+EXPORT uint32_t ql_host_fw_auth_highest(const QlFirmware* fw) { return fw->auth.highest; }
 
 /* ---------------------------------------------------------------- controller */
 EXPORT void ql_host_ctrl_init(QlController* c, const QlParams* p) { ql_ctrl_init(c, p); }

@@ -37,6 +37,10 @@ static inline int ql_signf(float x) { return (int)ql_gt(x, 0.0f) - (int)ql_lt(x,
 /* Angle wrapped to [-pi, pi] (the twin's math.remainder(a, 2 pi), to float precision). */
 static inline float ql_wrap_angle(float a) {
     if (ql_ge(a, -QL_PI) && ql_le(a, QL_PI)) return a;
+    /* beyond 2^20 rad, n * 2 pi below loses a float's precision and r is not wrapped (found
+     * by firmware/fuzz: roll 1e30 stayed -7.6e22 and overflowed the telemetry's int cast);
+     * fmodf is exact at any magnitude, and below 2^20 nothing changes */
+    if (!(fabsf(a) < 1048576.0f)) a = fmodf(a, QL_TWO_PI);
     float n = floorf(a * QL_INV_TWO_PI + 0.5f);
     float r = a - n * QL_TWO_PI;
     if (ql_gt(r, QL_PI)) r -= QL_TWO_PI;

@@ -30,6 +30,15 @@ void ql_v2_init(QlV2Decoder* d, uint32_t accept_mask, QlMsgSink sink, void* ctx)
     d->state = QL_V2_HUNT;
 }
 
+void ql_v2_set_auth(QlV2Decoder* d, QlAuthRx* auth) { d->auth = auth; }
+
+/* Length of a known id's payload, authenticated ids (with auth on) included; or -1. */
+static int expected_len(const QlV2Decoder* d, uint8_t id) {
+    if (!d->auth || !(id & QL_AUTH_FLAG)) return ql_v2_payload_len(id);
+    int n = ql_v2_payload_len((uint8_t)(id & ~QL_AUTH_FLAG));
+    return n < 0 ? -1 : n + QL_AUTH_LEN;
+}
+
 void ql_v2_reset(QlV2Decoder* d) {
     d->n = d->ri = d->rn = 0;
     d->state = QL_V2_HUNT;
@@ -125,6 +134,8 @@ static void complete(QlV2Decoder* d) {
     uint8_t id = f[2];
     d->n = 0;
     d->state = QL_V2_HUNT;
+    bool sealed = d->auth && (id & QL_AUTH_FLAG);
+    if (sealed) id = (uint8_t)(id & ~QL_AUTH_FLAG);
     if (ql_v2_payload_len(id) < 0) {
         d->c.unknown_id++;
         return;
@@ -132,6 +143,15 @@ static void complete(QlV2Decoder* d) {
     if (id >= 32 || !(d->accept & ((uint32_t)1 << id))) {
         d->c.unexpected_id++;
         return;
+    }
+    if (d->auth) { /* auth.h: unauthenticated, forged and stale frames are counted, dropped */
+        uint8_t v = sealed ? ql_auth_check(d->auth, f, n) : (uint8_t)0xFF;
+        if (v != QL_AUTH_OK) {
+            if (v == QL_AUTH_BAD_TAG) d->c.auth_bad++;
+            else if (v == QL_AUTH_STALE) d->c.auth_stale++;
+            else d->c.auth_missing++;
+            return;
+        }
     }
     QlMsg m;
     m.id = id;
@@ -166,7 +186,7 @@ static void step(QlV2Decoder* d, uint8_t b) {
         d->total = (uint8_t)(QL_OVERHEAD + b);
         d->state = QL_V2_ID;
     } else if (st == QL_V2_ID) {
-        int expected = ql_v2_payload_len(b);
+        int expected = expected_len(d, b);
         if (expected >= 0 && expected != d->frame[1]) {
             d->c.bad_length++;
             reject(d);

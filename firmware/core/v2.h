@@ -11,6 +11,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "wire.h"
+#include "auth.h"
 
 enum QlV2State { QL_V2_HUNT = 0, QL_V2_LEN = 1, QL_V2_ID = 2, QL_V2_BODY = 3 };
 
@@ -25,9 +26,12 @@ struct QlV2Decoder {
     QlCounters c;
     QlMsgSink sink;
     void* ctx;
+    QlAuthRx* auth; /* authentication (auth.h): 0 = off, the default */
 };
 
 void ql_v2_init(QlV2Decoder* d, uint32_t accept_mask, QlMsgSink sink, void* ctx);
+/* Require authenticated frames (auth.h) from now on; 0 turns it off. */
+void ql_v2_set_auth(QlV2Decoder* d, QlAuthRx* auth);
 void ql_v2_reset(QlV2Decoder* d); /* forget any partial frame; counters kept */
 void ql_v2_feed(QlV2Decoder* d, const uint8_t* data, size_t n);
 void ql_v2_feed_byte(QlV2Decoder* d, uint8_t b);

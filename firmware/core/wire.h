@@ -49,11 +49,12 @@ struct QlMsg {
 struct QlCounters {
     uint32_t bytes_in, frames_ok, bytes_skipped, bad_crc, bad_length, oversize, unknown_id,
         unexpected_id, implausible, truncated;
+    uint32_t auth_missing, auth_bad, auth_stale; /* auth.h, when on: unauthenticated, forged, stale */
 };
 
 static inline uint32_t ql_frames_bad(const QlCounters* c) {
     return c->bad_crc + c->bad_length + c->oversize + c->unknown_id + c->unexpected_id +
-           c->implausible + c->truncated;
+           c->implausible + c->truncated + c->auth_missing + c->auth_bad + c->auth_stale;
 }
 
 /* Called once per decoded message, in stream order. */

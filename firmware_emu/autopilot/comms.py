@@ -10,10 +10,11 @@ is set-point only (the thesis's format has no downlink), so a v1 vehicle sends n
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from firmware_emu.autopilot.autopilot import Autopilot
 from groundstation.protocol import v1, v2
+from groundstation.protocol.auth import Verifier
 from groundstation.protocol.codecs import vehicle_encoder
 from groundstation.protocol.counters import ParserCounters
 from groundstation.protocol.messages import Heartbeat, ResetCause, Telemetry
@@ -32,6 +33,9 @@ class FirmwareConfig:
     idle_chars: float = 3.0  # silence that ends a frame attempt [character times] (XBee RO)
     reset_cause: ResetCause = ResetCause.POWER_ON  # what reset the MCU before this boot
     #   (the C board reads MCUSR at boot: board/watchdog.h); telemetry carries it
+    radio_key: bytes | None = field(default=None, repr=False)  # v2: authenticated frames only
+    #   (groundstation.protocol.auth; the C board reads it from EEPROM); None: unauthenticated
+    counter_floor: int = 0  # the lowest frame counter that is still stale at boot (provisioned)
 
 
 class _HeartbeatTap:
@@ -70,8 +74,12 @@ class Firmware:
         if self.config.protocol not in PROTOCOLS:
             raise ValueError(f"protocol must be one of {PROTOCOLS}, got {self.config.protocol!r}")
         self.autopilot = autopilot
+        key = self.config.radio_key
+        if key is not None and self.config.protocol != "v2":
+            raise ValueError("authenticated frames (radio_key) need protocol v2")
+        auth = None if key is None else Verifier(key, self.config.counter_floor)
         inner: V2Decoder | v1.V1Decoder = (
-            vehicle_decoder() if self.config.protocol == "v2" else v1.V1Decoder()
+            vehicle_decoder(auth) if self.config.protocol == "v2" else v1.V1Decoder()
         )
         self.decoder = inner
         self.tap = _HeartbeatTap(inner)

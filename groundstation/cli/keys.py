@@ -2,11 +2,14 @@
 
     groundstation keys new NAME [--dir DIR] [--force] [--passphrase-stdin]
     groundstation keys show NAME|FILE [--dir DIR] [--passphrase]
-    groundstation keys provision NAME --port DEVICE      (not implemented yet: issue 16)
+    groundstation keys provision NAME [--key FILE] [--dir DIR] [--eep OUT] [--port DEVICE]
 
 `new` writes DIR/NAME.key (0600; DIR default ~/.config/quadlink/keys, made 0700) and prints the
-provisioning steps: the radio's (a placeholder until the authenticated v2 frames land) and
-MAVLink's (the bridge's `--mavlink-key`, and the same key in MAVProxy from the passphrase).
+provisioning steps: the radio's and MAVLink's (the bridge's `--mavlink-key`, and the same key
+in MAVProxy from the passphrase). `provision` writes vehicle NAME's radio key record as an
+EEPROM image (`--eep`, mode 0600; `make -C firmware eeprom KEY=… VEHICLE=…` calls it) and prints
+the avrdude command that flashes it over USB (groundstation.keys.provision says why at flash
+time); without `--eep` it prints the make and avrdude commands.
 The passphrase is printed by `new` and by `show --passphrase` only: to this terminal, never to a
 log.
 """
@@ -29,10 +32,10 @@ MAVLink signing (the bridge then refuses unsigned, forged and replayed messages)
   keeps its key file's."""
 
 RADIO_HINT = """\
-Radio (authenticated v2 frames, issue 16 — NOT IMPLEMENTED YET): the vehicle's key will be
-written into its EEPROM over the wire with
-  groundstation keys provision {name} --port /dev/ttyUSB0 [--dir {dir}]
-and the ground station will authenticate the frames it sends {name} with this key."""
+Radio (authenticated v2 frames, firmware/PROTOCOL.md): write {name}'s radio key into the
+vehicle's EEPROM over USB, at flash time:
+  groundstation keys provision {name} --dir {dir}
+(it prints the make and avrdude commands). The vehicle then takes authenticated frames only."""
 
 
 def _cmd_new(args: argparse.Namespace) -> int:
@@ -74,18 +77,30 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def _cmd_provision(args: argparse.Namespace) -> int:
+    import time
+
     from groundstation.keys import load_key
+    from groundstation.keys.provision import AVRDUDE, eeprom_image, intel_hex, write_secret_file
     from groundstation.keys.store import key_path
 
-    path = key_path(args.name, args.dir)
-    load_key(path)  # the key file is checked already, so that the step is ready when it lands
-    print(
-        f"groundstation keys provision: not implemented yet. Writing {args.name}'s radio key "
-        f"({path}) into the vehicle's EEPROM over {args.port} comes with the authenticated v2 "
-        "frames (issue 16); until then the radio link is not authenticated.",
-        file=sys.stderr,
-    )
-    return 2
+    path = key_path(args.key or args.name, args.dir)
+    key = load_key(path)
+    if args.eep is None:
+        eep = f"firmware/build/avr/{args.name}.eep"
+        print(f"vehicle {args.name}: radio key from {path} (fingerprint {key.secret.fingerprint})")
+        print("1. make the EEPROM image (mode 0600; it holds the key):")
+        print(f"     make -C firmware eeprom KEY={path} VEHICLE={args.name}")
+        print("2. flash it over USB (the board in hand; the flight HEX is flashed without it):")
+        print("     " + AVRDUDE.format(port=args.port, eep=eep))
+        print(f"3. delete {eep}; reboot the vehicle. It now takes authenticated frames only.")
+        return 0
+    record, floor = eeprom_image(key, args.name, time.time())
+    out = write_secret_file(args.eep, intel_hex(record))
+    print(f"vehicle {args.name}: EEPROM image {out} (mode 0600, {len(record)} bytes, counter "
+          f"floor {floor}, key fingerprint {key.secret.fingerprint})")  # fmt: skip
+    print("flash it over USB, then delete it:")
+    print("  " + AVRDUDE.format(port=args.port, eep=out))
+    return 0
 
 
 def register(sub: Any) -> None:
@@ -114,9 +129,14 @@ def register(sub: Any) -> None:
     show.add_argument("--dir", default=None, help=dir_help)
     show.add_argument("--passphrase", action="store_true", help="print the passphrase too")
     show.set_defaults(func=_cmd_show)
-    prov = ks.add_parser("provision", help="write NAME's radio key into the vehicle "
-                         "(not implemented yet)")  # fmt: skip
-    prov.add_argument("name", metavar="NAME")
-    prov.add_argument("--port", required=True, metavar="DEVICE")
+    prov = ks.add_parser("provision", help="vehicle NAME's radio key as an EEPROM image, and "
+                         "the avrdude command that flashes it")  # fmt: skip
+    prov.add_argument("name", metavar="NAME", help="the vehicle (its name enters the radio key)")
+    prov.add_argument("--key", default=None, metavar="FILE|NAME",
+                      help="key file (default: NAME's)")  # fmt: skip
+    prov.add_argument("--eep", default=None, metavar="OUT",
+                      help="write the EEPROM image (Intel HEX, 0600) here")  # fmt: skip
+    prov.add_argument("--port", default="/dev/ttyACM0", metavar="DEVICE",
+                      help="the board's USB port, for the printed avrdude command")  # fmt: skip
     prov.add_argument("--dir", default=None, help=dir_help)
     prov.set_defaults(func=_cmd_provision)

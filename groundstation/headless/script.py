@@ -162,6 +162,10 @@ def parse_script(text: str, name: str = "script") -> FlightScript:
             raise ScriptError(f"line {i}: {e}") from None
         opts = dict(w.split("=", 1) for w in words if "=" in w)
         args = tuple(w for w in words if "=" not in w)
+        if not args:
+            raise ScriptError(
+                f"line {i}: options without a step ({body!r}); a line starts with its step"
+            )
         step = Step(i, body, args[0].lower(), args[1:], opts)
         _check_step(step)
         steps.append(step)
@@ -224,5 +228,13 @@ def holds(snap: Snapshot, step: Step) -> bool:
 
 
 def load_script(path: str) -> FlightScript:
-    with open(path, encoding="utf-8") as f:
-        return parse_script(f.read(), name=path)
+    with open(path, "rb") as f:
+        data = f.read()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScriptError(
+            f"{path}: not UTF-8 text (byte {e.start} is 0x{data[e.start]:02X}); "
+            "a flight script is a text file of steps, one per line"
+        ) from None
+    return parse_script(text, name=path)

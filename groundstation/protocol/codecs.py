@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal, Protocol
 
+from groundstation.protocol.auth import AuthEncoder, Verifier
 from groundstation.protocol.errors import ProtocolError
 from groundstation.protocol.messages import Command, CommandAck, Heartbeat, Setpoint, Telemetry
 from groundstation.protocol.parser import ground_decoder, vehicle_decoder
@@ -61,13 +62,21 @@ class Codec:
     decoder: Decoder | None
 
 
-def codec_for(protocol: str, side: Side) -> Codec:
-    """Fresh encoder and decoder for ``protocol`` ("v1" or "v2") and ``side``."""
+def codec_for(protocol: str, side: Side, auth: AuthEncoder | Verifier | None = None) -> Codec:
+    """Fresh encoder and decoder for ``protocol`` ("v1" or "v2") and ``side``. ``auth``
+    (v2 only; auth.py): the ground's `AuthEncoder` seals what it sends, the vehicle's
+    `Verifier` makes its decoder take authenticated frames only."""
+    if auth is not None and protocol != "v2":
+        raise ProtocolError("authenticated frames need protocol 'v2'")
     if protocol == "v2":
         if side == "ground":
-            return Codec(ground_encoder(), ground_decoder())
+            if auth is not None and not isinstance(auth, AuthEncoder):
+                raise ProtocolError("the ground side seals frames: give it an AuthEncoder")
+            return Codec(auth or ground_encoder(), ground_decoder())
         if side == "vehicle":
-            return Codec(vehicle_encoder(), vehicle_decoder())
+            if auth is not None and not isinstance(auth, Verifier):
+                raise ProtocolError("the vehicle side checks frames: give it a Verifier")
+            return Codec(vehicle_encoder(), vehicle_decoder(auth))
     elif protocol == "v1":
         if side == "ground":
             return Codec(V1Encoder(), None)

@@ -22,6 +22,9 @@ class ParserCounters:
     unexpected_id: int = 0  # v2: intact frame of a message meant for the other side
     implausible: int = 0  # field out of its wire range (v1: 0xFF-ended window rejected)
     truncated: int = 0  # incomplete frame abandoned by `flush` (link idle)
+    auth_missing: int = 0  # v2 with authentication on: an intact frame without a tag
+    auth_bad: int = 0  # v2 with authentication on: tag does not verify (forged, wrong key)
+    auth_stale: int = 0  # v2 with authentication on: counter not above the highest (replay)
 
     @property
     def frames_bad(self) -> int:
@@ -34,6 +37,9 @@ class ParserCounters:
             + self.unexpected_id
             + self.implausible
             + self.truncated
+            + self.auth_missing
+            + self.auth_bad
+            + self.auth_stale
         )
 
     def snapshot(self) -> ParserCounters:

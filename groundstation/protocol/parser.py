@@ -10,6 +10,10 @@ its sync byte on) and ``replay`` (bytes to re-scan after a rejected candidate). 
           reject), then the id (unknown → unknown_id; other side's → unexpected_id), then
           the field ranges (implausible), else emit the message
 
+With a `Verifier` (auth.py: authenticated frames, optional per vehicle) the ID state also knows
+the sealed ids (id | 0x80, 8 bytes longer), and an intact frame must then pass the tag and
+counter check after the id checks (auth_missing / auth_bad / auth_stale, consumed).
+
 "Reject" = resynchronise: the candidate's sync byte is skipped and every byte after it is
 re-scanned (the rest of the frame buffer, then whatever was still waiting in ``replay``), so a
 corrupted or truncated frame never hides the intact frame behind it. An intact frame that is
@@ -25,6 +29,7 @@ from __future__ import annotations
 import enum
 from collections.abc import Collection, Sequence
 
+from groundstation.protocol.auth import AUTH_FLAG, AUTH_LEN, TagVerdict, Verifier
 from groundstation.protocol.counters import ParserCounters
 from groundstation.protocol.crc import crc16
 from groundstation.protocol.errors import ProtocolError
@@ -54,11 +59,13 @@ class V2Decoder:
     """Bytes in any chunking → v2 messages; counts every error (``counters``).
 
     ``accept``: the message ids this side takes (default: all); see `ground_decoder` and
-    `vehicle_decoder`.
+    `vehicle_decoder`. ``auth``: take only authenticated frames (`auth.Verifier`); counted
+    ``auth_missing`` / ``auth_bad`` / ``auth_stale`` otherwise. None (default): as before.
     """
 
-    def __init__(self, accept: Collection[int] | None = None) -> None:
+    def __init__(self, accept: Collection[int] | None = None, auth: Verifier | None = None) -> None:
         self.accept = frozenset(MsgId) if accept is None else frozenset(int(i) for i in accept)
+        self.auth = auth
         self.counters = ParserCounters()
         self._frame = bytearray(MAX_FRAME)
         self._n = 0  # bytes in _frame
@@ -173,7 +180,11 @@ class V2Decoder:
             self._total = OVERHEAD + b
             self.state = State.ID
         elif st is State.ID:
-            expected = PAYLOAD_LEN.get(b)
+            if self.auth is not None and b & AUTH_FLAG:
+                base = PAYLOAD_LEN.get(b & ~AUTH_FLAG)
+                expected = None if base is None else base + AUTH_LEN
+            else:
+                expected = PAYLOAD_LEN.get(b)
             if expected is not None and expected != self._frame[1]:
                 self.counters.bad_length += 1
                 self._reject()
@@ -193,13 +204,29 @@ class V2Decoder:
         msg_id = f[2]
         self._n = 0
         self.state = State.HUNT
+        sealed = self.auth is not None and msg_id & AUTH_FLAG
+        if sealed:
+            msg_id &= ~AUTH_FLAG
         if msg_id not in PAYLOAD_LEN:
             c.unknown_id += 1
             return
         if msg_id not in self.accept:
             c.unexpected_id += 1
             return
-        msg = decode_payload(msg_id, f[3], bytes(f[4 : n - 2]))
+        end = n - 2
+        if self.auth is not None:  # auth.py: unauthenticated, forged, stale frames dropped
+            if not sealed:
+                c.auth_missing += 1
+                return
+            verdict = self.auth.check(f[:n])
+            if verdict is not TagVerdict.OK:
+                if verdict is TagVerdict.BAD_TAG:
+                    c.auth_bad += 1
+                else:
+                    c.auth_stale += 1
+                return
+            end -= AUTH_LEN
+        msg = decode_payload(msg_id, f[3], bytes(f[4:end]))
         if msg is None:
             c.implausible += 1
             return
@@ -222,9 +249,10 @@ def ground_decoder() -> V2Decoder:
     return V2Decoder(GROUND_RECEIVES)
 
 
-def vehicle_decoder() -> V2Decoder:
-    """The vehicle's (firmware twin's) decoder: setpoints, commands, heartbeats."""
-    return V2Decoder(VEHICLE_RECEIVES)
+def vehicle_decoder(auth: Verifier | None = None) -> V2Decoder:
+    """The vehicle's (firmware twin's) decoder: setpoints, commands, heartbeats; with ``auth``,
+    authenticated frames only."""
+    return V2Decoder(VEHICLE_RECEIVES, auth)
 
 
 def decode_frame(frame: bytes) -> Message:

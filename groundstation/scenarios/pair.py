@@ -21,6 +21,7 @@ the emulator.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass, replace
 from importlib import resources
 from pathlib import Path
@@ -68,6 +69,15 @@ class PairData:
                     f"pair data: {name} = {v!r} µs is outside the ESC range "
                     f"({self.pulse_min_us:g}, {self.pulse_max_us:g}) µs"
                 )
+        if not (self.downwash_dz_m and self.downwash_lateral_m):
+            raise PairError("pair data: the downwash table is empty; it needs dz_m and lateral_m")
+        table = (
+            *self.downwash_dz_m,
+            *self.downwash_lateral_m,
+            *(x for r in self.downwash_factor for x in r),
+        )
+        if not all(math.isfinite(x) for x in table):
+            raise PairError("pair data: the downwash table holds a NaN or infinite number")
         self.downwash()  # the table's shape and axes (ControlError → PairError)
 
     def downwash(self) -> DownwashMap:
@@ -90,7 +100,9 @@ class PairData:
                 tuple(float(x) for x in row) for row in fields["downwash_factor"]
             )
             return cls(**fields)
-        except (KeyError, TypeError) as e:
+        except PairError:
+            raise
+        except (KeyError, TypeError, ValueError) as e:  # ValueError: float("abc"), dict("ab")
             raise PairError(f"pair data: {e}") from e
 
     @classmethod
@@ -102,7 +114,7 @@ class PairData:
             else:
                 text = Path(path).read_text()
             return cls.from_dict(json.loads(text))
-        except (OSError, json.JSONDecodeError) as e:
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
             raise PairError(f"pair file {path or HORC250_PAIR_FILE}: {e}") from e
 
 

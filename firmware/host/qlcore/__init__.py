@@ -12,7 +12,8 @@ feed both the same inputs. This module re-exports the pieces, which live by conc
 - `qlcore.parser`: `CoreV2Decoder` / `CoreV1Decoder`: ``feed(bytes) -> list[Message]``, ``flush()``,
   ``counters`` (a groundstation ParserCounters), ``pending``; messages are rebuilt with the
   protocol package's own scaling from the integers the C decoder produced
-  (`message_from_words`).
+  (`message_from_words`); `seal_frame`, `chaskey`, `siphash24`: the authenticated frames and
+  MACs (core/auth.h, core/mac.h).
 - `qlcore.control`: `Controller` (the AttitudeController's ``update`` / ``state`` /
   ``integrators_us``) and `Estimator` (raw MPU-6000 words in).
 - `qlcore.firmware`: `CoreFirmware`, the board comms (``receive``, ``outgoing``, ``step``,
@@ -24,7 +25,15 @@ from __future__ import annotations
 from qlcore.control import Controller, Estimator
 from qlcore.firmware import CalibrationState, CoreFirmware
 from qlcore.lib import FIRMWARE, LIB, Core, build, core, f32, make
-from qlcore.parser import CoreV1Decoder, CoreV2Decoder, _Decoder, message_from_words
+from qlcore.parser import (
+    CoreV1Decoder,
+    CoreV2Decoder,
+    _Decoder,
+    chaskey,
+    message_from_words,
+    seal_frame,
+    siphash24,
+)
 from qlcore.structs import MAX_ROTORS, Counters, Params, Status
 
 __all__ = [
@@ -43,8 +52,11 @@ __all__ = [
     "Status",
     "_Decoder",
     "build",
+    "chaskey",
     "core",
     "f32",
     "make",
     "message_from_words",
+    "seal_frame",
+    "siphash24",
 ]

@@ -83,6 +83,18 @@ class CoreFirmware:
         self.c.lib.ql_host_fw_counters(self.buf, ct.byref(c))
         return c.to_py()
 
+    def set_auth(self, key: bytes, floor: int = 0) -> None:
+        """Take authenticated frames only (core/comms.h ql_fw_set_auth)."""
+        self.c.lib.ql_host_fw_set_auth(self.buf, bytes(key), floor)
+
+    def auth_from_record(self, record: bytes) -> bool:
+        """Authentication from an EEPROM key record (core/auth.h); False if it is not one."""
+        return bool(self.c.lib.ql_host_fw_auth_from_record(self.buf, bytes(record)))
+
+    @property
+    def auth_highest(self) -> int:
+        return int(self.c.lib.ql_host_fw_auth_highest(self.buf))
+
     @property
     def heartbeats(self) -> int:
         return int(self.c.lib.ql_host_fw_heartbeats(self.buf))

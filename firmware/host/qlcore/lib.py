@@ -63,6 +63,17 @@ class Core:
             "ql_host_v1_pending": (ct.c_int, [ct.c_void_p]),
             "ql_host_v2_encode_setpoint": (ct.c_size_t, [ct.POINTER(ct.c_int16), ct.c_uint8, _U8P]),
             "ql_host_crc16": (ct.c_uint16, [ct.c_char_p, ct.c_size_t]),
+            "ql_host_chaskey": (None, [ct.c_char_p, ct.c_int, ct.c_char_p, ct.c_size_t, _U8P]),
+            "ql_host_siphash24": (ct.c_uint64, [ct.c_char_p, ct.c_char_p, ct.c_size_t]),
+            "ql_host_auth_build_frame": (
+                ct.c_size_t,
+                [ct.c_char_p, ct.c_uint8, ct.c_uint8, ct.c_char_p, ct.c_uint8, ct.c_uint32, _U8P],
+            ),
+            "ql_host_v2_set_auth": (None, [ct.c_void_p, ct.c_void_p, ct.c_char_p, ct.c_uint32]),
+            "ql_host_auth_highest": (ct.c_uint32, [ct.c_void_p]),
+            "ql_host_fw_set_auth": (None, [ct.c_void_p, ct.c_char_p, ct.c_uint32]),
+            "ql_host_fw_auth_from_record": (ct.c_int, [ct.c_void_p, ct.c_char_p]),
+            "ql_host_fw_auth_highest": (ct.c_uint32, [ct.c_void_p]),
             "ql_host_ctrl_init": (None, [ct.c_void_p, ct.POINTER(Params)]),
             "ql_host_ctrl_update": (
                 None,

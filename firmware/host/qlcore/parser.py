@@ -128,7 +128,10 @@ class CoreV2Decoder(_Decoder):
     _kind = 0
 
     def __init__(
-        self, accept: Sequence[int] | frozenset[int] | None = None, cap: int = 256
+        self,
+        accept: Sequence[int] | frozenset[int] | None = None,
+        cap: int = 256,
+        auth: tuple[bytes, int] | None = None,
     ) -> None:
         super().__init__(cap)
         ids = list(v2.MsgId) if accept is None else list(accept)
@@ -137,6 +140,15 @@ class CoreV2Decoder(_Decoder):
             if int(i) < 32:
                 mask |= 1 << int(i)
         self.c.lib.ql_host_v2_init(self.buf, mask)
+        self._auth = None
+        if auth is not None:  # (radio key, counter floor): authenticated frames only
+            self._auth = self.c.alloc(8)
+            self.c.lib.ql_host_v2_set_auth(self.buf, self._auth, bytes(auth[0]), auth[1])
+
+    @property
+    def auth_highest(self) -> int:
+        """The highest counter accepted (the floor before any); 0 without authentication."""
+        return 0 if self._auth is None else int(self.c.lib.ql_host_auth_highest(self._auth))
 
 
 class CoreV1Decoder(_Decoder):
@@ -147,3 +159,24 @@ class CoreV1Decoder(_Decoder):
     def __init__(self, cap: int = 256) -> None:
         super().__init__(cap)
         self.c.lib.ql_host_v1_init(self.buf)
+
+
+def seal_frame(key: bytes, msg_id: int, seq: int, payload: bytes, counter: int) -> bytes:
+    """The C core's authenticated frame (core/auth.h ql_auth_build_frame)."""
+    out = (ct.c_uint8 * 64)()
+    n = core().lib.ql_host_auth_build_frame(
+        bytes(key), msg_id, seq & 0xFF, bytes(payload), len(payload), counter, out
+    )
+    return bytes(out[:n])
+
+
+def chaskey(key: bytes, message: bytes, rounds: int = 12) -> bytes:
+    """The C core's 16-byte Chaskey tag (core/mac.h)."""
+    out = (ct.c_uint8 * 16)()
+    core().lib.ql_host_chaskey(bytes(key), rounds, bytes(message), len(message), out)
+    return bytes(out)
+
+
+def siphash24(key: bytes, message: bytes) -> int:
+    """The C core's SipHash-2-4 (core/mac.h), as the uint64 the paper prints."""
+    return int(core().lib.ql_host_siphash24(bytes(key), bytes(message), len(message)))

@@ -28,6 +28,9 @@ class Counters(ct.Structure):
             "unexpected_id",
             "implausible",
             "truncated",
+            "auth_missing",
+            "auth_bad",
+            "auth_stale",
         )
     ]
 

@@ -133,7 +133,7 @@ def test_keys_new_writes_the_file_and_prints_both_provisioning_steps(
     path = tmp_path / "cfg" / "quadlink" / "keys" / "quad1.key"
     key = load_key(path)
     assert str(path) in out and mode(path) == 0o600
-    assert "groundstation keys provision quad1 --port" in out and "NOT IMPLEMENTED YET" in out
+    assert "groundstation keys provision quad1 --dir" in out
     assert f"signing key {key.passphrase}" in out and f"--mavlink-key {path}" in out
     assert key.secret.reveal().hex() not in out  # the passphrase is shown, the raw key never
     assert main(["keys", "new", "quad1"]) == 2  # exists: refused, kept
@@ -143,8 +143,8 @@ def test_keys_new_writes_the_file_and_prints_both_provisioning_steps(
     assert key.secret.fingerprint in shown and str(key.passphrase) not in shown
     assert main(["keys", "show", str(path), "--passphrase"]) == 0
     assert str(key.passphrase) in capsys.readouterr().out
-    assert main(["keys", "provision", "quad1", "--port", "/dev/ttyUSB0"]) == 2
-    assert "not implemented yet" in capsys.readouterr().err
+    assert main(["keys", "provision", "quad1", "--port", "/dev/ttyUSB0"]) == 0
+    assert "-P /dev/ttyUSB0" in capsys.readouterr().out  # the avrdude step (test_provision.py)
     os.chmod(path, 0o644)
     assert main(["keys", "show", "quad1"]) == 2
     assert f"chmod 600 {path}" in capsys.readouterr().err
