@@ -12,7 +12,7 @@ CORES  := groundstation/protocol groundstation/control groundstation/station gro
           groundstation/bus.py \
           firmware_emu/physics firmware_emu/coupling firmware_emu/autopilot firmware_emu/link \
           firmware_emu/scenarios firmware_emu/sim firmware_emu/serve firmware_emu/regression \
-          firmware_emu/hil firmware_emu/faults
+          firmware_emu/hil firmware_emu/faults firmware_emu/sweep firmware_emu/tune
 
 .PHONY: demo sim test test-fast lint typecheck pytest bench clean venv firmware
 

@@ -9,6 +9,9 @@ firmware-emu serve [--vehicles N] [--firmware ELF] ...
 firmware-emu serve|sim … --fault SPEC …   (loss=5%, ber=1e-4, latency=20ms±5ms, outage@30s+3s:quad1,
                           outage@~60s+2s, mocap-dropout@40s+2s:quad2, restart@60s; see --help)
 firmware-emu compare A.mcap B.mcap [C.mcap ...]   (first = baseline)
+firmware-emu sweep SPEC.toml [--scheduler tcp://HOST:8786]   (runs on Dask, a CSV row per run)
+firmware-emu sweep report TABLE.csv [--x AXIS [--y AXIS]]  (success, median/IQR, figure)
+firmware-emu tune SPEC.toml                                   (gain search, Optuna TPE on Dask)
 """
 
 from __future__ import annotations
@@ -58,6 +61,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         faults=list(args.fault),
         restart_count=args.restart_count,
         restart_offset_s=args.restart_offset_s,
+        radio_keys=list(args.radio_key),
     )
     if args.check:
         from firmware_emu.serve.check import check_serve
@@ -249,6 +253,15 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="check the options (and faults) and print the faults, start nothing; exit 2 if bad",
     )
+    v.add_argument(
+        "--radio-key",
+        action="append",
+        default=[],
+        metavar="NAME=KEYFILE",
+        help="this vehicle takes authenticated v2 frames only, under the key file's radio key "
+        "(groundstation keys new NAME); repeatable; unauthenticated, forged or stale frames are "
+        "counted and dropped",
+    )
     v.add_argument("--restart-count", type=int, default=0, help=argparse.SUPPRESS)
     v.add_argument("--restart-offset-s", type=float, default=0.0, help=argparse.SUPPRESS)
     v.set_defaults(func=_cmd_serve)
@@ -263,6 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
     from firmware_emu.cli.replay import add_command
 
     add_command(sub)  # firmware-emu replay LOG (firmware_emu/regression/rerun.py)
+    from firmware_emu.cli.sweep import add_command as add_sweep
+
+    add_sweep(sub)  # firmware-emu sweep SPEC, sweep report TABLE, tune SPEC (firmware_emu/sweep)
     return p
 
 

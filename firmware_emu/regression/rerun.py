@@ -74,7 +74,13 @@ def build_firmware(
     except TypeError as e:
         raise ReplayError(f"cannot rebuild AutopilotParams from the log: {e}") from None
     ap = Autopilot(params, t_boot=float(setup["t_boot"]))
-    return Firmware(ap, FirmwareConfig(**setup["firmware"]))
+    fw = dict(setup["firmware"])
+    if fw.pop("authenticated", False):
+        raise ReplayError(
+            "this vehicle took authenticated frames: its log has no key (keys never reach a "
+            "log), so its twin cannot be rebuilt from the log alone"
+        )
+    return Firmware(ap, FirmwareConfig(**fw))
 
 
 # -- the regression core ----------------------------------------------------------------------

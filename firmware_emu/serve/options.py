@@ -47,6 +47,9 @@ class ServeOptions:
     # the run's time at the last one (this process's time 0) [s]
     restart_count: int = 0
     restart_offset_s: float = 0.0
+    # NAME=KEYFILE: that vehicle takes authenticated v2 frames only (groundstation/keys key
+    # files; the twin's FirmwareConfig.radio_key, its counter floor 0 as after provisioning)
+    radio_keys: list[str] = field(default_factory=list)
 
 
 def vehicle_names(opts: ServeOptions) -> list[str]:
@@ -87,6 +90,8 @@ def restart_argv(opts: ServeOptions, log: Path, at_s: float) -> list[str]:
         argv += ["--device", d]
     for f in o.faults:
         argv += ["--fault", f]
+    for k in o.radio_keys:
+        argv += ["--radio-key", k]
     for flag, value in (("--scenario", o.scenario), ("--duration", o.duration_s),
                         ("--couple", o.couple), ("--firmware", o.firmware)):  # fmt: skip
         if value is not None:
@@ -125,4 +130,42 @@ def check_options(opts: ServeOptions) -> str:
         fault_plan(opts)
     except FaultSpecError as e:
         return str(e)
+    try:
+        radio_keys(opts)
+    except ValueError as e:
+        return str(e)
     return ""
+
+
+def radio_keys(opts: ServeOptions) -> dict[str, bytes]:
+    """Per vehicle given a ``--radio-key NAME=KEYFILE``: its radio key (the key file's subkey
+    for that vehicle, `groundstation.protocol.auth.radio_key`). ValueError says what is wrong
+    (unknown vehicle, twice, v1, under --firmware, or the key file's own refusal)."""
+    if not opts.radio_keys:
+        return {}
+    from groundstation.keys import KeyFileError, key_path, load_key
+    from groundstation.protocol.auth import radio_key
+
+    if opts.protocol != "v2":
+        raise ValueError("--radio-key needs --protocol v2 (authenticated v2 frames)")
+    if opts.firmware is not None:
+        raise ValueError(
+            "--radio-key with --firmware: the ELF reads its key from EEPROM "
+            "(make -C firmware eeprom); not supported by serve yet"
+        )
+    names = vehicle_names(opts)
+    out: dict[str, bytes] = {}
+    for spec in opts.radio_keys:
+        name, sep, path = spec.partition("=")
+        if not sep or not name or not path:
+            raise ValueError(f"--radio-key {spec!r}: give NAME=KEYFILE, e.g. quad1=quad1.key")
+        if name not in names:
+            raise ValueError(f"--radio-key {spec!r}: no vehicle {name!r} ({', '.join(names)})")
+        if name in out:
+            raise ValueError(f"--radio-key: {name} given twice")
+        try:
+            key = load_key(key_path(path))
+        except KeyFileError as e:
+            raise ValueError(f"--radio-key {name}: {e}") from None
+        out[name] = radio_key(key.secret, name)
+    return out

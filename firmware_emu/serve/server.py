@@ -45,6 +45,7 @@ from firmware_emu.serve.options import (
     ServeOptions,
     check_options,
     fault_plan,
+    radio_keys,
     restart_argv,
     vehicle_names,
 )
@@ -126,6 +127,7 @@ def serve(opts: ServeOptions) -> int:
     except KeyError:
         print(f"firmware-emu: unknown reset cause {opts.reset_cause!r}", file=sys.stderr)
         return 2
+    keys = radio_keys(opts)  # checked by check_options: no error left here
     fws: dict[str, VehicleComms] = {}
     ports: dict[str, Port] = {}
     up: dict[str, LinkModel] = {}
@@ -134,7 +136,8 @@ def serve(opts: ServeOptions) -> int:
     for i, (name, params, start, yaw) in enumerate(setups):
         ap = autopilot_params_for(params, calibration_delay_s=opts.calibration_s)
         v = world.add_vehicle(name, params, start, yaw, imu, ap, onboard=onboard)
-        fw_cfg = FirmwareConfig(protocol=opts.protocol, baud=opts.baud, reset_cause=cause)
+        fw_cfg = FirmwareConfig(protocol=opts.protocol, baud=opts.baud, reset_cause=cause,
+                                radio_key=keys.get(name))  # fmt: skip
         fws[name] = v.onboard.comms(fw_cfg)
         faulted = faults.link(link_params, name)
         up[name] = LinkModel(faulted, rng.spawn(1)[0])

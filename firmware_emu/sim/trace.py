@@ -11,11 +11,20 @@ from firmware_emu.physics.imu import ImuSample
 
 
 # -- recording payloads (used by servelog and record_lockstep) --------------------------------
+def config_payload(cfg: Any) -> dict[str, Any]:
+    """A `FirmwareConfig` as logged: never its radio key (a key must not reach a log), only
+    whether it had one (``authenticated``)."""
+    d = dataclasses.asdict(cfg)
+    key = d.pop("radio_key", None)
+    d["authenticated"] = key is not None
+    return d
+
+
 def setup_payload(name: str, fw: Firmware) -> dict[str, Any]:
     return {
         "vehicle": name,
         "t_boot": fw.autopilot.t_boot,
-        "firmware": dataclasses.asdict(fw.config),
+        "firmware": config_payload(fw.config),
         "autopilot": dataclasses.asdict(fw.autopilot.params),
     }
 

@@ -53,6 +53,7 @@ class FlightPlan:
     emulator: Any = None  # EmulatorOptions with --emulate
     mocap: str | None = None
     faults: dict[str, list[str]] = field(default_factory=dict)  # per vehicle, described
+    radio_keys: dict[str, str] = field(default_factory=dict)  # vehicle → key file (--radio-key)
 
 
 def plan(args: argparse.Namespace) -> FlightPlan:
@@ -144,11 +145,38 @@ def plan(args: argparse.Namespace) -> FlightPlan:
         )
     except ValueError as e:
         raise UsageError(f"{e} (see --help)") from None
+    keys = _radio_keys(args.radio_key, names, protos)
+    if emulator is not None:
+        emulator.radio_keys = dict(keys)
     faults: dict[str, list[str]] = {}
-    if emulator is not None and (emulator.faults or emulator.firmware is not None):
+    if emulator is not None and (emulator.faults or emulator.firmware is not None or keys):
         faults = _check_emulator(emulator)
     return FlightPlan(names, protos, ports, log, settings, pair, script, ids, bodies, emulator,
-                      None if emulator is not None else args.mocap, faults)  # fmt: skip
+                      None if emulator is not None else args.mocap, faults, keys)  # fmt: skip
+
+
+def _radio_keys(specs: list[str], names: list[str], protos: dict[str, str]) -> dict[str, str]:
+    """``--radio-key NAME=KEYFILE`` → vehicle → key file, each file loaded once here (missing,
+    loose permissions, malformed: refused now, with the file's own reason)."""
+    from groundstation.keys import KeyFileError, key_path, load_key
+
+    out: dict[str, str] = {}
+    for spec in specs:
+        name, sep, path = spec.partition("=")
+        if not sep or not name or not path:
+            raise UsageError(f"--radio-key {spec!r}: give NAME=KEYFILE, e.g. quad1=quad1.key")
+        if name not in names:
+            raise UsageError(f"--radio-key {spec!r}: no vehicle {name!r} ({', '.join(names)})")
+        if name in out:
+            raise UsageError(f"--radio-key: {name} given twice")
+        if protos[name] != "v2":
+            raise UsageError(f"--radio-key {name}: authenticated frames need protocol v2")
+        try:
+            load_key(key_path(path))
+        except KeyFileError as e:
+            raise UsageError(f"--radio-key {name}: {e}") from None
+        out[name] = str(key_path(path))
+    return out
 
 
 def _check_emulator(o: Any) -> dict[str, list[str]]:
@@ -231,7 +259,7 @@ def fly(args: argparse.Namespace) -> int:
         cfgs = tuple(replace(c, trim=None) for c in cfgs)
     opts = RuntimeOptions(
         vehicles=cfgs,
-        links=tuple(VehiclePort(n, ports[n], p.protos[n]) for n in p.names),
+        links=tuple(VehiclePort(n, ports[n], p.protos[n], p.radio_keys.get(n)) for n in p.names),
         mocap_url=mocap,
         mocap_ids=tuple(p.ids.items()),
         mocap_bodies=tuple(p.bodies.items()),

@@ -68,6 +68,15 @@ def build_parser() -> argparse.ArgumentParser:
         "checked before anything starts, shown in each vehicle's link panel",
     )
     p.add_argument(
+        "--radio-key",
+        action="append",
+        default=[],
+        metavar="NAME=KEYFILE",
+        help="seal NAME's uplink (authenticated v2 frames: firmware/PROTOCOL.md) with the key "
+        "file's radio key (groundstation keys new NAME; a name means ~/.config/quadlink/keys/"
+        "NAME.key); repeatable. With --emulate the emulated vehicle takes sealed frames only",
+    )
+    p.add_argument(
         "--port",
         action="append",
         default=[],

@@ -29,6 +29,7 @@ and the pipe to the UI; it calls these methods and moves bytes. Safety policy li
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 from groundstation.bus import EventRecord, RequestResult, Snapshot, UiRequest
@@ -81,7 +82,10 @@ class StationCore:
         links: tuple[VehiclePort, ...],
         settings: RuntimeSettings | None = None,
         pair: PairConfig | None = None,
+        auth: Mapping[str, Any] | None = None,
     ) -> None:
+        """``auth``: per vehicle whose uplink is sealed, its `AuthEncoder` (made by the shell
+        from the key file and the wall clock: `groundstation.keys.provision.radio_encoder`)."""
         self.settings = settings or RuntimeSettings()
         self.pair = pair
         if pair is not None:
@@ -97,7 +101,8 @@ class StationCore:
         if missing:
             raise ValueError(f"no link given for {', '.join(missing)}")
         self.v: dict[str, VehicleState] = {
-            c.name: VehicleState(c, by_name[c.name], self.settings) for c in vehicles
+            c.name: VehicleState(c, by_name[c.name], self.settings, (auth or {}).get(c.name))
+            for c in vehicles
         }
         self.fleet = Fleet(
             {

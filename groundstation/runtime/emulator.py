@@ -63,6 +63,7 @@ class EmulatorOptions:
     firmware: Path | None = None  # fly this AVR ELF under simavr (serve --firmware)
     baud: int = 19200  # the vehicles' serial rate (the ground station's --baud) [bit/s]
     faults: list[str] = field(default_factory=list)  # serve --fault specs (checked by `check`)
+    radio_keys: dict[str, str] = field(default_factory=dict)  # vehicle → key file (--radio-key)
     extra: list[str] = field(default_factory=list)
 
 
@@ -135,6 +136,8 @@ class Emulator:
             cmd += ["--firmware", str(o.firmware)]
         for f in o.faults:
             cmd += ["--fault", f]
+        for name, path in o.radio_keys.items():
+            cmd += ["--radio-key", f"{name}={path}"]
         return cmd + list(o.extra)
 
     def check(self, timeout: float = 60.0) -> dict[str, list[str]]:

@@ -99,6 +99,19 @@ class RuntimeOptions:
         return Path("logs") / time.strftime("gs-%Y%m%d-%H%M%S.mcap")
 
 
+def radio_encoders(links: tuple[VehiclePort, ...]) -> dict[str, Any]:
+    """Per link with a radio key file: the `AuthEncoder` sealing its uplink, its counter from
+    the key's age on the wall clock (so above every frame an earlier run sent)."""
+    out: dict[str, Any] = {}
+    for lk in links:
+        if lk.radio_key is not None:
+            from groundstation.keys import key_path, load_key
+            from groundstation.keys.provision import radio_encoder
+
+            out[lk.name] = radio_encoder(load_key(key_path(lk.radio_key)), lk.name, time.time())
+    return out
+
+
 class Runtime:
     """The shell. `run()` returns when asked to stop (Shutdown, SIGTERM, pipe closed, duration).
 
@@ -111,7 +124,9 @@ class Runtime:
         self.opts = opts
         self.settings = opts.settings
         self.conn = conn
-        self.core = StationCore(opts.vehicles, opts.links, opts.settings, opts.pair)
+        self.core = StationCore(
+            opts.vehicles, opts.links, opts.settings, opts.pair, radio_encoders(opts.links)
+        )
         self.core.journal.scene.geometry = {  # the bodies the log's 3D scene draws
             c.name: BodyGeometry.plus(c.arm_length_m, c.rotor_radius_m, c.geometry_source)
             for c in opts.vehicles

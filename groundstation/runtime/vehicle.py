@@ -33,6 +33,7 @@ class VehiclePort:
     name: str
     url: str
     protocol: str = "v2"  # "v1" (thesis: set points only) or "v2"
+    radio_key: str | None = None  # key file: seal the uplink (authenticated v2 frames)
 
 
 @dataclass(frozen=True)
@@ -78,12 +79,17 @@ def request_payload(req: UiRequest) -> dict[str, Any]:
 class VehicleState:
     """Everything the core keeps per vehicle besides its `VehicleStation`."""
 
-    def __init__(self, cfg: VehicleConfig, link: VehiclePort, s: RuntimeSettings) -> None:
+    def __init__(
+        self, cfg: VehicleConfig, link: VehiclePort, s: RuntimeSettings, auth: Any = None
+    ) -> None:
+        """``auth``: the `AuthEncoder` that seals this vehicle's uplink (the shell makes it from
+        ``link.radio_key`` and the wall clock), None for plain v2/v1 frames."""
         self.cfg = cfg
         self.name = cfg.name
         self.url = link.url
         self.protocol = link.protocol
-        codec = codec_for(link.protocol, "ground")
+        self.authenticated = auth is not None
+        codec = codec_for(link.protocol, "ground", auth)
         self.encoder = codec.encoder
         self.decoder = codec.decoder
         self.topics = VehicleTopics.of(cfg.name)
