@@ -85,14 +85,17 @@ def serve(elf: Path, seconds: float, vehicles: int) -> tuple[str, float]:
                "--duration", str(seconds)]  # fmt: skip
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         assert p.stdout is not None
-        t_ready = None
+        t_ready = t_stop = None
         lines = []
         for line in p.stdout:
             lines.append(line.rstrip())
             if line.strip() == "ready":
                 t_ready = time.monotonic()
+            elif t_stop is None and REPORT.search(line):  # the loop ended (the log not closed)
+                t_stop = time.monotonic()
         p.wait(timeout=30)
-        wall = time.monotonic() - (t_ready or time.monotonic())
+        end = t_stop or time.monotonic()
+        wall = end - (t_ready or end)
     text = "\n".join(lines)
     rep = REPORT.search(text)
     stop = STOPPED.search(text)
@@ -122,7 +125,10 @@ def main() -> int:
           f"= {l2 / b2:.2f} of bare 2-chip (pass: {ok2})")  # fmt: skip
     if not args.no_serve:
         rep, speed = serve(args.elf, args.seconds, 2)
-        print(f"serve --firmware, 2 vehicles: world {speed:.3f} s per wall s; {rep}")
+        # serve paces world time to the wall clock: it keeps up when no tick resynchronised
+        # and none ran over its budget; `speed` also counts the warm-up between "ready" and
+        # world time 0 (a numba call and a gc, ~0.4 s), so it reads a little under 1
+        print(f"serve --firmware, 2 vehicles: world {speed:.3f} s per wall s from 'ready'; {rep}")
     return 0
 
 
