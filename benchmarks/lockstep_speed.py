@@ -1,47 +1,57 @@
-"""Lockstep speed: simulated seconds per wall second, with ratios against an in-run baseline.
+"""Lockstep speed: simulated seconds per wall second, against baselines timed in the same run.
 
-Baseline: the plant alone (RK4 at 1 kHz, pulses held, 200 Hz calls), measured in the same
-process right before the scenarios, so ratios compare like with like on whatever machine runs
-this. Then the full loop (IMU → autopilot → plant at 200 Hz, station at 20 Hz, mocap noise,
-recording) for each scenario: without the MCAP log, with it on the previous write path
-(`LogWriter(backend="mcap")`: stdlib json and mcap's pure-Python record writer) and on the
-current one (orjson and `McapRecordWriter`; same records, same values), each the best of
-`--repeat` interleaved runs (a shared machine is noisy); then a profile of where the time
-goes, grouped by module.
+Baselines, each measured in this process right before quadlink's runs (ratios then compare
+like with like on whatever machine, under whatever load, runs this):
 
-    .venv/bin/python benchmarks/lockstep_speed.py [--flight S] [--scenarios hover two-vehicles]
+- the bare plant (RK4 at 1 kHz, pulses held, called at 200 Hz as the world calls it);
+- RotorPy's hover (PyPI ``rotorpy``): ``Environment(Multirotor(crazyflie quad_params),
+  SE3Control(quad_params), HoverTraj())`` at its default 100 Hz ``sim_rate`` (solve_ivp RK45
+  per step, its default IMU and motion capture, no wind), ``run(t_final, plot=False,
+  animate_bool=False, verbose=False)``; timed from ``run`` to its return (not the imports).
+
+quadlink (issue 14's targets, each the best of ``--repeat`` interleaved runs, seed 3):
+
+- ``hover`` in the loop (``run_scenario`` to the log's close) with the full MCAP log,
+  ``fw/trace`` included, ``--flight`` 60 s (101.6 s simulated with the 40 s calibration):
+  ≥ 150× real time, and ≥ 50× RotorPy's hover;
+- ``intercept`` in the loop with the full log, its own duration: ≥ 80×;
+- the whole process of ``firmware-emu sim hover --duration 60`` with its default outputs
+  (MCAP, CSV, PNG; imports and start-up included): ≥ 50×.
+
+Then, with ``--profile``, where the time of the hover goes (cProfile self time by part) and the
+top functions.
+
+    .venv/bin/python benchmarks/lockstep_speed.py [--repeat 3] [--rotorpy-s 10] [--profile]
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import cProfile
-import dataclasses
-import functools
+import os
 import pstats
+import re
+import subprocess
+import sys
 import tempfile
 import time
 from collections import defaultdict
-from collections.abc import Iterator
 from pathlib import Path
-from typing import Literal
 
-import firmware_emu.sim.log
 from firmware_emu.physics.dynamics import Plant
 from firmware_emu.physics.vehicles import HORC250
 from firmware_emu.scenarios import get_scenario
 from firmware_emu.sim.log import SimLog
 from firmware_emu.sim.runner import SimConfig, run_scenario
-from groundstation.mcaplog.writer import LogWriter
 
-LogMode = Literal["off", "old", "new"]  # no log / previous write path / current write path
+SEED = 3
+TARGETS = {"hover": 150.0, "intercept": 80.0, "process": 50.0, "vs_rotorpy": 50.0}
 
 
 def plant_only(sim_s: float) -> float:
     """Simulated seconds per wall second of the bare plant, called as the world calls it."""
     p = Plant(HORC250, Plant.hover_state(HORC250, 1.0))
-    pulses = [HORC250.hover_pulse_us] * 4
+    pulses = (HORC250.hover_pulse_us,) * 4
     n = round(sim_s * 200)
     p.step(pulses, 0.005)  # compile / load the numba cache outside the timing
     t0 = time.perf_counter()
@@ -50,124 +60,161 @@ def plant_only(sim_s: float) -> float:
     return sim_s / (time.perf_counter() - t0)
 
 
-@contextlib.contextmanager
-def writer_backend(mode: LogMode) -> Iterator[None]:
-    """SimLog builds its LogWriter itself: for "old", hand it the previous write path."""
-    if mode != "old":
-        yield
-        return
-    saved = firmware_emu.sim.log.LogWriter
-    firmware_emu.sim.log.LogWriter = functools.partial(LogWriter, backend="mcap")  # type: ignore[misc,assignment]
+def rotorpy_hover(sim_s: float) -> tuple[float, str] | None:
+    """(× real time, version) of RotorPy's default hover; None if rotorpy is not installed."""
     try:
-        yield
-    finally:
-        firmware_emu.sim.log.LogWriter = saved  # type: ignore[misc]
+        from importlib.metadata import version
 
-
-def scenario_speed(name: str, flight_s: float | None, mode: LogMode) -> tuple[float, float, int]:
-    """(x real time, simulated seconds, messages logged) of one run."""
-    spec = get_scenario(name)
-    cfg = SimConfig(seed=1, flight_s=flight_s)
-    n_msgs = 0
-    with tempfile.TemporaryDirectory() as d, writer_backend(mode):
-        simlog = SimLog(Path(d) / "bench.mcap") if mode != "off" else None
-        t0 = time.perf_counter()
-        run = run_scenario(spec, cfg, log=simlog)
-        if simlog is not None:
-            simlog.close()
-        wall = time.perf_counter() - t0
-        if simlog is not None:
-            n_msgs = sum(simlog.writer._sequence.values())
-    return run.sim_seconds / wall, run.sim_seconds, n_msgs
-
-
-def flight_only_speed(name: str, flight_s: float) -> float:
-    """Speed of the flight phase alone: a short calibration, so boot time is negligible."""
-    spec = dataclasses.replace(get_scenario(name), calibration_s=0.5)
+        from rotorpy.controllers.quadrotor_control import SE3Control
+        from rotorpy.environments import Environment
+        from rotorpy.trajectories.hover_traj import HoverTraj
+        from rotorpy.vehicles.crazyflie_params import quad_params
+        from rotorpy.vehicles.multirotor import Multirotor
+    except ImportError:
+        return None
+    env = Environment(
+        vehicle=Multirotor(quad_params),
+        controller=SE3Control(quad_params),
+        trajectory=HoverTraj(),
+    )
     t0 = time.perf_counter()
-    run = run_scenario(spec, SimConfig(seed=1, flight_s=flight_s))
-    return run.sim_seconds / (time.perf_counter() - t0)
+    out = env.run(t_final=sim_s, plot=False, animate_bool=False, verbose=False)
+    wall = time.perf_counter() - t0
+    simulated = float(out["time"][-1])
+    return simulated / wall, version("rotorpy")
 
 
-GROUPS = {
-    "dynamics.py": "plant (numba RK4)",
-    "link_model.py": "XBee link model",
-    "sim_link.py": "XBee link model",
-    "protocol/": "protocol codecs and parsers",
-    "firmware.py": "firmware comms twin",
-    "world_coupling.py": "coupling (world)",
-    "wake.py": "coupling (world)",
-    "fleet.py": "station (HL)",
-    "imu.py": "IMU model",
-    "autopilot": "autopilot twin",
-    "world.py": "world loop",
-    "station.py": "station (HL)",
-    "estimation.py": "station (HL)",
-    "control/": "station (HL)",
-    "sim.py": "runner",
-    "scenarios/": "runner",
-    "mcaplog/": "MCAP logging",
-    "simlog.py": "MCAP logging",
-    "mcap/": "MCAP logging",
-    "json/": "MCAP logging",
+def in_loop(name: str, flight_s: float | None) -> tuple[float, float, int]:
+    """(× real time, simulated seconds, messages) of one run with the full MCAP log, from
+    `run_scenario` to the log's close."""
+    spec = get_scenario(name)
+    with tempfile.TemporaryDirectory() as d:
+        log = SimLog(Path(d) / "bench.mcap")  # fw_trace on: the default
+        t0 = time.perf_counter()
+        run = run_scenario(spec, SimConfig(seed=SEED, flight_s=flight_s), log=log)
+        log.close()
+        wall = time.perf_counter() - t0
+        n = sum(log.writer._sequence.values())
+    return run.sim_seconds / wall, run.sim_seconds, n
+
+
+def whole_process(duration_s: float) -> tuple[float, float]:
+    """(× real time, wall seconds) of ``firmware-emu sim hover --duration S`` as a new process
+    writing its default outputs (MCAP, CSV, PNG) into a temporary directory."""
+    with tempfile.TemporaryDirectory() as d:
+        out = str(Path(d) / "h.mcap")
+        cmd = [sys.executable, "-m", "firmware_emu", "sim", "hover", "--seed", str(SEED),
+               "--duration", str(duration_s), "--quiet", "--out", out]  # fmt: skip
+        t0 = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        wall = time.perf_counter() - t0
+        if p.returncode != 0 or not (Path(d) / "h.png").is_file():
+            raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}):\n{p.stderr[-2000:]}")
+        m = re.search(r"simulated ([0-9.]+) s", p.stdout)
+        assert m is not None, p.stdout
+    return float(m.group(1)) / wall, wall
+
+
+GROUPS = {  # path fragment → part of the loop (first match wins)
+    "firmware_emu/physics/dynamics": "plant (numba RK4)",
+    "firmware_emu/physics/imu": "IMU model",
+    "firmware_emu/autopilot/comms": "firmware comms twin",
+    "firmware_emu/autopilot/": "autopilot twin",
+    "firmware_emu/link/": "XBee link model",
+    "firmware_emu/sim/link": "XBee link model",
+    "groundstation/protocol/": "protocol codecs and parsers",
+    "firmware_emu/coupling/": "coupling (world)",
+    "firmware_emu/sim/world": "world loop",
+    "firmware_emu/sim/onboard": "world loop",
+    "groundstation/station/": "station (HL)",
+    "groundstation/control/": "station (HL)",
+    "firmware_emu/sim/runner": "runner",
+    "firmware_emu/scenarios/": "runner",
+    "firmware_emu/sim/log": "MCAP logging",
+    "firmware_emu/sim/trace": "MCAP logging",
+    "groundstation/mcaplog/": "MCAP logging",
     "orjson": "MCAP logging",
     "zstandard": "MCAP logging",
 }
 
 
-def profile(name: str, flight_s: float) -> dict[str, float]:
-    spec = dataclasses.replace(get_scenario(name), calibration_s=0.5)
+def profile(name: str, flight_s: float | None, top: int) -> None:
     prof = cProfile.Profile()
     with tempfile.TemporaryDirectory() as d:
-        simlog = SimLog(Path(d) / "prof.mcap")
+        log = SimLog(Path(d) / "prof.mcap")
         prof.enable()
-        run_scenario(spec, SimConfig(seed=1, flight_s=flight_s), log=simlog)
-        simlog.close()
+        run_scenario(get_scenario(name), SimConfig(seed=SEED, flight_s=flight_s), log=log)
+        log.close()
         prof.disable()
     st = pstats.Stats(prof)
-    out: dict[str, float] = defaultdict(float)
+    groups: dict[str, float] = defaultdict(float)
     total = 0.0
-    for (file, _line, _fn), (_cc, _nc, tt, _ct, _callers) in st.stats.items():  # type: ignore[attr-defined]
+    rows = []
+    for (file, line, fn), (_cc, nc, tt, ct, _callers) in st.stats.items():  # type: ignore[attr-defined]
         total += tt
-        where = file if file != "~" else _fn  # builtins: "~", named by the function
-        group = next((g for k, g in GROUPS.items() if k in where), "other (numpy, builtins)")
-        out[group] += tt
-    return {k: v / total for k, v in sorted(out.items(), key=lambda kv: -kv[1])}
+        where = file if file != "~" else fn  # builtins: "~", named by the function
+        groups[next((g for k, g in GROUPS.items() if k in where), "other (numpy, builtins)")] += tt
+        rows.append((tt, nc, ct, f"{'/'.join(Path(file).parts[-2:])}:{line}({fn})"))
+    print(f"where the time goes ({name}, full log, cProfile self time, {total:.2f} s profiled):")
+    for g, tt in sorted(groups.items(), key=lambda kv: -kv[1]):
+        print(f"  {g:<28} {100 * tt / total:5.1f} %")
+    print(f"top {top} functions by self time:  self [s]   calls   cumulative [s]")
+    for tt, nc, ct, label in sorted(rows, reverse=True)[:top]:
+        print(f"  {label:<60} {tt:7.3f} {nc:8d} {ct:8.3f}")
+
+
+def verdict(value: float, target: float) -> str:
+    return f"{'PASS' if value >= target else 'FAIL'} (target >= {target:g}x)"
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--flight", type=float, default=None, help="flight seconds per scenario")
-    ap.add_argument("--scenarios", nargs="+", default=["hover", "two-vehicles"])
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--repeat", type=int, default=3, help="runs per configuration (best kept)")
+    ap.add_argument("--flight", type=float, default=60.0, help="hover flight seconds")
+    ap.add_argument("--rotorpy-s", type=float, default=10.0, help="RotorPy hover seconds")
+    ap.add_argument("--profile", action="store_true", help="profile the hover afterwards")
+    ap.add_argument("--top", type=int, default=15, help="functions listed by --profile")
     args = ap.parse_args()
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}, {os.cpu_count()} CPUs")
     base = plant_only(60.0)
     print(f"baseline: plant alone (HORC250, 1 kHz RK4, 200 Hz calls): {base:8.0f}x real time")
+    rp = rotorpy_hover(2.0)  # a first short run: imports, caches
+    if rp is not None:
+        rp = max((rotorpy_hover(args.rotorpy_s) for _ in range(args.repeat)), key=lambda r: r[0])  # type: ignore[arg-type,return-value]
+        print(f"baseline: RotorPy {rp[1]} hover (crazyflie, SE3Control, HoverTraj, 100 Hz, "
+              f"{args.rotorpy_s:g} s): {rp[0]:8.2f}x real time")  # fmt: skip
+    else:
+        print("baseline: RotorPy not installed (pip install rotorpy); no ratio against it")
+    in_loop("hover", 1.0)  # warm caches outside the timing
+    best: dict[str, tuple[float, float, int]] = {}
+    proc: tuple[float, float] | None = None
+    for _ in range(args.repeat):  # interleaved, so a burst of load hits every run alike
+        for name, flight in (("hover", args.flight), ("intercept", None)):
+            r = in_loop(name, flight)
+            if name not in best or r[0] > best[name][0]:
+                best[name] = r
+        p = whole_process(args.flight)
+        if proc is None or p[0] > proc[0]:
+            proc = p
+    assert proc is not None
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print()
-    print(f"{'scenario':<16} {'logging':<22} {'sim s':>7} {'msgs':>7} {'x real time':>12} "
-          f"{'vs plant':>9} {'vs off':>7}")  # fmt: skip
-    labels = {"off": "off", "old": "on, old (json+mcap)", "new": "on, new (orjson)"}
-    modes: tuple[LogMode, ...] = ("off", "old", "new")
-    for name in args.scenarios:
-        best: dict[LogMode, tuple[float, float, int]] = {}
-        for _ in range(args.repeat):  # interleaved, so a burst of load hits every mode alike
-            for mode in modes:
-                r = scenario_speed(name, args.flight, mode)
-                if mode not in best or r[0] > best[mode][0]:
-                    best[mode] = r
-        for mode in modes:
-            speed, sim_s, n = best[mode]
-            print(f"{name:<16} {labels[mode]:<22} {sim_s:7.1f} {n:7d} {speed:12.0f} "
-                  f"{speed / base:9.3f} {speed / best['off'][0]:7.2f}")  # fmt: skip
-        print(f"{name:<16} {'new / old':<22} {'':>7} {'':>7} "
-              f"{best['new'][0] / best['old'][0]:11.2f}x")  # fmt: skip
-        fo = flight_only_speed(name, 30.0)
-        print(f"{name:<16} {'off, flight only':<22} {'':>7} {'':>7} {fo:12.0f} {fo / base:9.3f}")
-    print()
-    for name in args.scenarios:
-        print(f"where the time goes ({name}, logging on, cProfile self time):")
-        for group, frac in profile(name, 20.0).items():
-            print(f"  {group:<26} {100 * frac:5.1f} %")
+    print(f"{'run':<44} {'sim s':>7} {'msgs':>7} {'x real time':>12} {'vs plant':>9}  verdict")
+    for name in ("hover", "intercept"):
+        speed, sim_s, n = best[name]
+        label = f"{name} in the loop, full MCAP log (fw/trace on)"
+        print(f"{label:<44} {sim_s:7.1f} {n:7d} {speed:12.1f} {speed / base:9.3f}  "
+              f"{verdict(speed, TARGETS[name])}")  # fmt: skip
+    label = f"process: firmware-emu sim hover --duration {args.flight:g}"
+    v = verdict(proc[0], TARGETS["process"])
+    print(f"{label:<44} {'':>7} {'':>7} {proc[0]:12.1f} {'':>9}  {v}  ({proc[1]:.2f} s wall)")
+    if rp is not None:
+        ratio = best["hover"][0] / rp[0]
+        print(f"{'hover in the loop / RotorPy hover':<44} {'':>7} {'':>7} {ratio:12.1f} {'':>9}  "
+              f"{verdict(ratio, TARGETS['vs_rotorpy'])}")  # fmt: skip
+    if args.profile:
+        print()
+        profile("hover", args.flight, args.top)
 
 
 if __name__ == "__main__":

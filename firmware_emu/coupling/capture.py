@@ -18,7 +18,6 @@ from enum import Enum
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import brentq
 
 from firmware_emu.coupling.body import (
     DEFAULT_ASSEMBLY,
@@ -80,6 +79,8 @@ def capture_envelope(
             f"{weight:.1f} N; "
             "use a stronger magnet or a lighter lower vehicle"
         )
+    from scipy.optimize import brentq  # loaded by the coupling runs only (~0.3 s)
+
     lateral = brentq(lambda d: assembly.holding_force(d) - hold, 0.0, assembly.magnet_diameter_m)
     gap = assembly.softening_m * (math.sqrt(Fc / hold) - 1.0)
     tilt = math.asin(min(1.0, gap / (0.5 * assembly.magnet_diameter_m)))

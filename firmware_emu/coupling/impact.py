@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.integrate import solve_ivp
 
 from firmware_emu.coupling.body import CouplingAssembly
 from firmware_emu.coupling.errors import CouplingError
@@ -72,6 +71,8 @@ def capture_disturbance(
 
     contact.terminal, contact.direction = True, -1  # type: ignore[attr-defined]
     escape.terminal, escape.direction = True, 1  # type: ignore[attr-defined]
+    from scipy.integrate import solve_ivp  # loaded at the first contact only (~0.3 s)
+
     sol = solve_ivp(
         rhs,
         (0.0, 30.0),

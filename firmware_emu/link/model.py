@@ -232,10 +232,12 @@ class LinkModel:
     def receive(self, t: float) -> bytes:
         """All bytes due by time ``t`` [s], in order, removed from the link."""
         self._advance(t)
+        due = self._due
+        if not self._open and (not due or due[0][0] > t + _EPS):  # most ticks: nothing arrives
+            return b""
         if self._open and t >= self._last_char_end + self._ro_s:
             self._close(self._last_char_end + self._ro_s)
         out = bytearray()
-        due = self._due
         st = self.stats
         while due and due[0][0] <= t + _EPS:
             when, b, sent = due.popleft()
@@ -259,9 +261,10 @@ class LinkModel:
 
     # ------------------------------------------------------------------ internals
     def _advance(self, t: float) -> None:
-        if t < self._now - _EPS:
+        if t > self._now:
+            self._now = t
+        elif t < self._now - _EPS:
             raise LinkError(f"time went backwards: t={t} after t={self._now}; pass increasing t")
-        self._now = max(self._now, t)
 
     def _char_arrives(self, end: float, byte: int, t_sent: float, limit: int | None) -> None:
         """A character finishes arriving at the XBee at ``end``."""

@@ -15,8 +15,11 @@ Euler rates from (3.19–3.21), motor lag ``ω̇_i = (ω_cmd,i − ω_i)/τ_m``.
 
 The integrator is fixed-step classical RK4 with zero-order hold on the commands, compiled
 with numba (a pure-Python RK4 step costs ~30 µs, too slow for 100× real time at 1 kHz; the
-compiled one costs ~1 µs). ``simulate_reference`` integrates the same derivative with
-``scipy.integrate.solve_ivp`` (RK45, the method of MATLAB's ode45) for validation.
+compiled one costs ~1 µs). `Plant.step` maps the pulses to rotor speeds inside the same
+compiled call (`_step_pulses`: the operations of `omega_from_pulses` in the same order, so the
+same bits; one call per LL period instead of a dozen small numpy operations around it).
+``simulate_reference`` integrates the same derivative with ``scipy.integrate.solve_ivp`` (RK45,
+the method of MATLAB's ode45) for validation; scipy loads only when it is called.
 
 Ground: an optional flat ground at ``ground_z``. Contact is a projection after each step:
 below the ground the vehicle is put back on it, at rest and level (an inelastic landing).
@@ -24,12 +27,12 @@ below the ground the vehicle is put back on it, at rest and level (an inelastic 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from scipy.integrate import solve_ivp
 
 from firmware_emu.physics.vehicles import G, VehicleParams
 
@@ -145,6 +148,42 @@ def _rk4_steps(
     return y, contacts, impact
 
 
+@njit(cache=True)
+def _step_pulses(
+    y: np.ndarray,
+    pulses_us: np.ndarray,
+    motor: np.ndarray,
+    n_steps: int,
+    dt: float,
+    c: np.ndarray,
+    rx: np.ndarray,
+    ry: np.ndarray,
+    spin: np.ndarray,
+    eta: np.ndarray,
+    f_ext: np.ndarray,
+    m_ext: np.ndarray,
+) -> tuple[np.ndarray, int, float]:  # pragma: no cover - compiled
+    """`Plant.omega_from_pulses` then `_rk4_steps`, in one call. ``motor``: (pulse_min,
+    pulse_max, omega_max). The clamp is numpy's ``minimum(maximum(frac, 0), 1)`` written out
+    (NaN passes through, as there)."""
+    n = pulses_us.shape[0]
+    omega_cmd = np.empty(n)
+    span = motor[1] - motor[0]
+    for i in range(n):
+        frac = (pulses_us[i] - motor[0]) / span
+        if not (frac >= 0.0 or frac != frac):
+            frac = 0.0
+        if not (frac <= 1.0 or frac != frac):
+            frac = 1.0
+        omega_cmd[i] = motor[2] * frac
+    y, contacts, impact = _rk4_steps(y, omega_cmd, n_steps, dt, c, rx, ry, spin, eta, f_ext, m_ext)
+    if c[_C_TAU] <= 0.0:
+        for i in range(n):
+            w = omega_cmd[i]
+            y[12 + i] = w if (w >= 0.0 or w != w) else 0.0
+    return y, contacts, impact
+
+
 def pack_constants(
     params: VehicleParams, ground_z: float | None = 0.0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -223,6 +262,9 @@ class Plant:
         self.m_ext = np.zeros(3)  # external moment, body frame [N·m]
         self.contact = ContactRecord()
         self.t = 0.0
+        m = params.motor
+        self._motor = np.array([m.pulse_min_us, m.pulse_max_us, m.omega_max_rad_s], dtype=float)
+        self._n_steps: tuple[float, int] = (math.nan, 0)  # last (duration, its step count)
 
     @staticmethod
     def hover_state(params: VehicleParams, z: float = 1.0, yaw: float = 0.0) -> np.ndarray:
@@ -242,14 +284,43 @@ class Plant:
         return m.omega_max_rad_s * np.minimum(np.maximum(frac, 0.0), 1.0)
 
     def step(self, pulses_us: Sequence[float], duration: float) -> None:
-        """Advance ``duration`` seconds with ESC pulses held (ZOH), in steps of ``dt``."""
-        self.step_omega(self.omega_from_pulses(pulses_us), duration)
+        """Advance ``duration`` seconds with ESC pulses held (ZOH), in steps of ``dt``: the same
+        state, to the bit, as ``step_omega(omega_from_pulses(pulses_us), duration)``."""
+        n_steps = self._steps_for(duration)
+        y, contacts, impact = _step_pulses(
+            self.state,
+            np.asarray(pulses_us, dtype=np.float64),
+            self._motor,
+            n_steps,
+            self.dt,
+            self._c,
+            self._rx,
+            self._ry,
+            self._spin,
+            self.thrust_factor,
+            self.f_ext,
+            self.m_ext,
+        )
+        self.state = y
+        self.t += n_steps * self.dt
+        if contacts:
+            self.contact.steps += contacts
+            self.contact.max_impact_speed_m_s = max(self.contact.max_impact_speed_m_s, impact)
 
-    def step_omega(self, omega_cmd: np.ndarray, duration: float) -> None:
-        """Advance ``duration`` seconds with rotor-speed commands [rad/s] held."""
+    def _steps_for(self, duration: float) -> int:
+        """RK4 steps in ``duration`` (refused unless a multiple of ``dt``); the last one kept."""
+        last, n = self._n_steps
+        if duration == last:
+            return n
         n_steps = max(1, round(duration / self.dt))
         if abs(n_steps * self.dt - duration) > 1e-9 * max(1.0, duration):
             raise ValueError(f"duration {duration} s is not a multiple of dt {self.dt} s")
+        self._n_steps = (duration, n_steps)
+        return n_steps
+
+    def step_omega(self, omega_cmd: np.ndarray, duration: float) -> None:
+        """Advance ``duration`` seconds with rotor-speed commands [rad/s] held."""
+        n_steps = self._steps_for(duration)
         omega_cmd = np.asarray(omega_cmd, dtype=np.float64)
         y, contacts, impact = _rk4_steps(
             self.state,
@@ -328,6 +399,8 @@ def simulate_reference(
     atol: float = 1e-12,
 ) -> np.ndarray:
     """The same model through ``solve_ivp(method="RK45")`` (ode45's method); states at t_eval."""
+    from scipy.integrate import solve_ivp  # ~0.4 s to import: only the validation needs it
+
     c, rx, ry, spin = pack_constants(params, None)
     n = params.n_rotors
     eta, zero = np.ones(n), np.zeros(3)

@@ -39,13 +39,35 @@ from groundstation.station.types import StationTick
 
 
 def _plain(obj: Any) -> Any:
+    """A payload of plain values: enums by name (int-valued) or value, dataclasses as dicts of
+    their fields in order, tuples as lists. The field names of each class are looked up once
+    (`_field_names`): ~10x cheaper than `dataclasses.fields` on every record, the same dict."""
+    tp = type(obj)
+    if tp is float or tp is int or tp is bool or tp is str or obj is None:
+        return obj
     if isinstance(obj, enum.Enum):
         return obj.name if isinstance(obj.value, int) else obj.value
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
     if isinstance(obj, list | tuple):
         return [_plain(v) for v in obj]
+    names = _field_names(tp)
+    if names is not None:
+        return {n: _plain(getattr(obj, n)) for n in names}
     return obj
+
+
+_FIELDS: dict[type, tuple[str, ...] | None] = {}
+
+
+def _field_names(tp: type) -> tuple[str, ...] | None:
+    """The field names of dataclass ``tp`` (None if it is not one), cached per class."""
+    try:
+        return _FIELDS[tp]
+    except KeyError:
+        names = None
+        if dataclasses.is_dataclass(tp):
+            names = tuple(f.name for f in dataclasses.fields(tp))
+        _FIELDS[tp] = names
+        return names
 
 
 # Propeller radius by parameter set [m]: the HORC 250's 5-inch props (thesis ch. 4.1, the
@@ -104,39 +126,48 @@ class SimLog:
         self.writer.event(log_time_ns(t), message, level)
 
     def vehicle_sample(self, t: float, name: str, v: SimVehicle) -> None:
+        """Truth pose, its transform, the truth state, the IMU sample and the pulses at ``t``.
+
+        The payloads are those of `payloads.pose_in_frame`, `scene.frame_transform_from_pose`
+        and `payloads.vehicle_state`, built from one ``tolist()`` of the state (the floats
+        those builders take element by element); tests/firmware_emu/sim/test_log_records.py
+        holds them equal."""
         tp = self.topics(name)
-        y = v.state
+        ys = v.state.tolist()
         tn = log_time_ns(t)
-        pose = payloads.pose_in_frame(tn, y[0:3], *y[6:9])
-        self.writer.write(tp.truth_pose, tn, pose)
+        write = self.writer.write
+        stamp = payloads.timestamp(tn)
+        qx, qy, qz, qw = payloads.quaternion_from_euler(ys[6], ys[7], ys[8])
+        position = {"x": ys[0], "y": ys[1], "z": ys[2]}
+        orientation = {"x": qx, "y": qy, "z": qz, "w": qw}
+        pose = {"position": position, "orientation": orientation}
+        write(tp.truth_pose, tn, {"timestamp": stamp, "frame_id": "world", "pose": pose})
         frame = self._frames.get(name)
         if frame is None:
             frame = self._frames[name] = scene.truth_frame(name)
             body = scene.body_scene(tn, frame, body_geometry(v.bare_params or v.params),
                                     label=f"{name} (truth)")  # fmt: skip
-            self.writer.write(tp.scene_body, tn, body)
-        self.writer.write(tp.tf_truth, tn, scene.frame_transform_from_pose(tn, frame, pose))
-        self.writer.write(
+            write(tp.scene_body, tn, body)
+        write(tp.tf_truth, tn, {"timestamp": stamp, "parent_frame_id": "world",
+                                "child_frame_id": frame, "translation": position,
+                                "rotation": orientation})  # fmt: skip
+        write(
             tp.truth_state,
             tn,
-            payloads.vehicle_state(t, y[0:3], y[3:6], y[6:9], y[9:12], y[N_RIGID:]),
+            {
+                "t": float(t),
+                "position": position,
+                "velocity": {"x": ys[3], "y": ys[4], "z": ys[5]},
+                "euler": {"roll": ys[6], "pitch": ys[7], "yaw": ys[8]},
+                "body_rates": {"p": ys[9], "q": ys[10], "r": ys[11]},
+                "motor_speeds": ys[N_RIGID:],
+            },
         )
         s = v.last_imu
         if s is not None:
-            self.writer.write(
-                tp.imu,
-                tn,
-                {
-                    "t": s.t,
-                    "roll": s.roll,
-                    "pitch": s.pitch,
-                    "yaw": s.yaw,
-                    "p": s.p,
-                    "q": s.q,
-                    "r": s.r,
-                },
-            )
-        self.writer.write(tp.motors, tn, {"t": t, "pulses_us": list(v.pulses_us)})
+            write(tp.imu, tn, {"t": s.t, "roll": s.roll, "pitch": s.pitch, "yaw": s.yaw,
+                               "p": s.p, "q": s.q, "r": s.r})  # fmt: skip
+        write(tp.motors, tn, {"t": t, "pulses_us": list(v.pulses_us)})
 
     def fw_setup(self, t: float, name: str, fw: Firmware) -> None:
         """How the firmware twin was built (for `firmware-emu replay`)."""
@@ -155,9 +186,8 @@ class SimLog:
         """The firmware boundary of the tick that started at ``t``: bytes in (after the link
         model), their reply, the IMU sample in and the pulses out."""
         if self.record_fw_trace:
-            self.writer.write(
-                self.topics(name).fw_trace, log_time_ns(t), trace_payload(t, rx, reply, imu, pulses)
-            )
+            tp = self._topics.get(name) or self.topics(name)
+            self.writer.write(tp.fw_trace, log_time_ns(t), trace_payload(t, rx, reply, imu, pulses))
 
     def hl_tick(self, t: float, name: str, frame: MocapFrame, tick: StationTick) -> None:
         tp = self.topics(name)

@@ -27,7 +27,7 @@ from firmware_emu.scenarios.base import Recording, ScenarioResult, ScenarioSpec,
 from firmware_emu.sim.coupling import coupling_plan, station_config, world_coupling
 from firmware_emu.sim.link import LockstepLink
 from firmware_emu.sim.log import SimLog
-from firmware_emu.sim.onboard import OnboardFactory
+from firmware_emu.sim.onboard import Onboard, OnboardFactory, TwinOnboard
 from firmware_emu.sim.overrides import autopilot_params_with
 from firmware_emu.sim.world import World, WorldConfig
 from groundstation.control.highlevel import HLParams
@@ -57,6 +57,14 @@ class SimConfig:
     # onboard autopilot fields replaced on every vehicle (`firmware-emu sim --fw`); checked by
     # `check_fw_overrides`
     fw_overrides: Mapping[str, Any] = field(default_factory=dict)
+
+
+def _mode(onboard: Onboard, t: float) -> AutopilotMode:
+    """The onboard's mode at ``t``: the twin's own attribute (what its `Autopilot.status` would
+    report, without building the status every tick of the calibration), or a chip's status."""
+    if type(onboard) is TwinOnboard:
+        return onboard.autopilot.mode
+    return onboard.status(t).mode
 
 
 def hl_params_for(vehicle: VehicleParams, gains: PDGains) -> HLParams:
@@ -222,7 +230,7 @@ def _fly(
         # -- preflight: arm each vehicle once its calibration is done -------------------
         if t_flight is None:
             for name, v in world.vehicles.items():
-                if name not in arm_sent and v.onboard.status(t).mode is AutopilotMode.DISARMED:
+                if name not in arm_sent and _mode(v.onboard, t) is AutopilotMode.DISARMED:
                     arm_sent.add(name)
                     event(t, f"{name}: calibration done, arming")
                     links[name].send(t, Command(CommandKind.ARM))

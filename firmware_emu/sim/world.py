@@ -50,6 +50,8 @@ from firmware_emu.physics.imu import Imu, ImuParams, ImuSample
 from firmware_emu.physics.vehicles import VehicleParams
 from firmware_emu.sim.onboard import Onboard, OnboardFactory, TwinOnboard, twin_onboard
 
+_NO_FORCE = np.zeros(3)  # f_ext of an unpushed plant (never written to)
+
 
 @dataclass(frozen=True)
 class WorldConfig:
@@ -84,7 +86,7 @@ class SimVehicle:
     pushes: list[tuple[float, float, np.ndarray]] = field(default_factory=list)
     bare_params: VehicleParams | None = None  # without the assembly (for couple_bodies)
     coupled: CoupledPair | None = None
-    _vel_prev: np.ndarray = field(default_factory=lambda: np.zeros(3), repr=False)
+    _vel_prev: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0), repr=False)
 
     @property
     def autopilot(self) -> Autopilot:
@@ -113,6 +115,7 @@ class SimVehicle:
         return self.plant if self.coupled is None else self.coupled.plant
 
     def push_force(self, t: float) -> np.ndarray:
+        """The external force at ``t`` [N]: a new array (callers add to it)."""
         f = np.zeros(3)
         for t0, t1, force in self.pushes:
             if t0 <= t < t1:
@@ -143,6 +146,7 @@ class World:
         if abs(ratio - round(ratio)) > 1e-9:
             raise ValueError("plant rate must be an integer multiple of the LL rate")
         self._sub = round(ratio)
+        self._ll_dt = self.config.ll_dt
         self._wake_every = max(1, round(self.config.ll_rate_hz / self.config.wake_rate_hz))
 
     def flight_params(self, name: str, params: VehicleParams) -> VehicleParams:
@@ -202,7 +206,7 @@ class World:
     # -- stepping ------------------------------------------------------------------------
     def step(self) -> None:
         """One low-level period: IMU → autopilot → pulses (ZOH) → plant(s), every vehicle."""
-        dt = self.config.ll_dt
+        dt = self._ll_dt
         t = self.t
         for v in self.vehicles.values():
             v.onboard.ll_begin(t, dt, v.state, v.accel)
@@ -214,16 +218,19 @@ class World:
         pair_names = self._magnet_pair()
         for v in self.vehicles.values():
             if v.coupled is None and v.name not in pair_names:
-                v.plant.f_ext = v.push_force(t)
+                # no push: the plant reads, never writes, f_ext; one zero array serves
+                v.plant.f_ext = v.push_force(t) if v.pushes else _NO_FORCE
                 v.plant.step(v.pulses_us, dt)
         if self.pair is not None:
             self._step_coupled(t, dt)
         elif pair_names:
             self._step_magnet_pair(t)
         for v in self.vehicles.values():  # the acceleration the next period's sensors feel
-            vel = v.state[3:6]
-            v.accel = (vel - v._vel_prev) / dt
-            v._vel_prev = vel.copy()
+            # in Python floats: the same IEEE operations as on the arrays, at half the cost
+            vx, vy, vz = v.state[3:6].tolist()
+            px, py, pz = v._vel_prev
+            v.accel = np.array(((vx - px) / dt, (vy - py) / dt, (vz - pz) / dt))
+            v._vel_prev = (vx, vy, vz)
         self.t = t + dt
         self._k += 1
 

@@ -37,10 +37,18 @@ def error_row(task: RunTask, exc: BaseException, wall_s: float = float("nan")) -
 
 
 def execute(task: RunTask) -> dict[str, Any]:
-    """Fly ``task`` and return its row (status ok, criteria, metrics) or its error row."""
+    """Fly ``task`` and return its row (status ok, criteria, metrics) or its error row.
+
+    One BLAS thread per run (threadpoolctl): a run is one core's work, and OpenBLAS's own
+    thread pool, one thread per core in every worker, made two workers on two cores run each
+    run 2.7x slower (parallel efficiency 37 %; 88-91 % with one thread, measured by
+    benchmarks/sweep_efficiency.py on an idle machine)."""
+    from threadpoolctl import threadpool_limits
+
     t0 = time.perf_counter()
     try:
-        return _fly(task, t0)
+        with threadpool_limits(limits=1):
+            return _fly(task, t0)
     except Exception as e:
         return error_row(task, e, time.perf_counter() - t0)
 

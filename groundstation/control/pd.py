@@ -36,9 +36,15 @@ def as_vec3(value: ArrayLike3 | float, name: str = "value") -> npt.NDArray[np.fl
         arr = np.full(3, float(arr))
     if arr.shape != (3,):
         raise ControlError(f"{name} must have 3 components (x, y, z), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():  # the method: a third of np.all's cost (a 20 Hz hot path)
         raise ControlError(f"{name} must be finite, got {arr.tolist()}")
     return arr
+
+
+def _guard(x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """``np.clip(x, -NUMERIC_GUARD, NUMERIC_GUARD)``, the same values (the bounds are not 0, so
+    no signed-zero tie), as two ufunc calls: np.clip's dispatch costs ~5x more."""
+    return np.minimum(np.maximum(x, -NUMERIC_GUARD), NUMERIC_GUARD)
 
 
 def _gain_triple(value: Sequence[float], name: str) -> Vec3:
@@ -91,9 +97,9 @@ def pd_acceleration(
     p = as_vec3(pos, "pos")
     v = as_vec3(vel, "vel")
     with np.errstate(over="ignore"):  # sp − measured may overflow to ±inf; clipped next
-        e_pos = np.clip(as_vec3(pos_sp, "pos_sp") - p, -NUMERIC_GUARD, NUMERIC_GUARD)
-        e_vel = np.clip(as_vec3(vel_sp, "vel_sp") - v, -NUMERIC_GUARD, NUMERIC_GUARD)
-    ff = np.clip(as_vec3(acc_ff, "acc_ff"), -NUMERIC_GUARD, NUMERIC_GUARD)
+        e_pos = _guard(as_vec3(pos_sp, "pos_sp") - p)
+        e_vel = _guard(as_vec3(vel_sp, "vel_sp") - v)
+    ff = _guard(as_vec3(acc_ff, "acc_ff"))
     kp = np.asarray(gains.kp, dtype=np.float64)
     kd = np.asarray(gains.kd, dtype=np.float64)
     result: npt.NDArray[np.float64] = kp * e_pos + kd * e_vel + ff
