@@ -143,7 +143,7 @@ def radio_keys(opts: ServeOptions) -> dict[str, bytes]:
     (unknown vehicle, twice, v1, under --firmware, or the key file's own refusal)."""
     if not opts.radio_keys:
         return {}
-    from groundstation.keys import KeyFileError, key_path, load_key
+    from groundstation.keys import KeyFileError, vehicle_keys
     from groundstation.protocol.auth import radio_key
 
     if opts.protocol != "v2":
@@ -153,19 +153,8 @@ def radio_keys(opts: ServeOptions) -> dict[str, bytes]:
             "--radio-key with --firmware: the ELF reads its key from EEPROM "
             "(make -C firmware eeprom); not supported by serve yet"
         )
-    names = vehicle_names(opts)
-    out: dict[str, bytes] = {}
-    for spec in opts.radio_keys:
-        name, sep, path = spec.partition("=")
-        if not sep or not name or not path:
-            raise ValueError(f"--radio-key {spec!r}: give NAME=KEYFILE, e.g. quad1=quad1.key")
-        if name not in names:
-            raise ValueError(f"--radio-key {spec!r}: no vehicle {name!r} ({', '.join(names)})")
-        if name in out:
-            raise ValueError(f"--radio-key: {name} given twice")
-        try:
-            key = load_key(key_path(path))
-        except KeyFileError as e:
-            raise ValueError(f"--radio-key {name}: {e}") from None
-        out[name] = radio_key(key.secret, name)
-    return out
+    try:
+        keys = vehicle_keys(opts.radio_keys, vehicle_names(opts))
+    except KeyFileError as e:
+        raise ValueError(str(e)) from None
+    return {name: radio_key(k.secret, name) for name, k in keys.items()}

@@ -158,23 +158,17 @@ def plan(args: argparse.Namespace) -> FlightPlan:
 def _radio_keys(specs: list[str], names: list[str], protos: dict[str, str]) -> dict[str, str]:
     """``--radio-key NAME=KEYFILE`` → vehicle → key file, each file loaded once here (missing,
     loose permissions, malformed: refused now, with the file's own reason)."""
-    from groundstation.keys import KeyFileError, key_path, load_key
+    from groundstation.keys import KeyFileError, key_path, vehicle_keys
 
-    out: dict[str, str] = {}
+    try:
+        vehicle_keys(specs, names)
+    except KeyFileError as e:
+        raise UsageError(str(e)) from None
+    out = {}
     for spec in specs:
-        name, sep, path = spec.partition("=")
-        if not sep or not name or not path:
-            raise UsageError(f"--radio-key {spec!r}: give NAME=KEYFILE, e.g. quad1=quad1.key")
-        if name not in names:
-            raise UsageError(f"--radio-key {spec!r}: no vehicle {name!r} ({', '.join(names)})")
-        if name in out:
-            raise UsageError(f"--radio-key: {name} given twice")
+        name, _, path = spec.partition("=")
         if protos[name] != "v2":
             raise UsageError(f"--radio-key {name}: authenticated frames need protocol v2")
-        try:
-            load_key(key_path(path))
-        except KeyFileError as e:
-            raise UsageError(f"--radio-key {name}: {e}") from None
         out[name] = str(key_path(path))
     return out
 

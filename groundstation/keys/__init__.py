@@ -13,7 +13,7 @@ operator types the same passphrase into MAVProxy. store.py: the default director
 from groundstation.keys.errors import KeyFileError
 from groundstation.keys.keyfile import KeyFile, check_permissions, load_key, write_key
 from groundstation.keys.secret import Secret
-from groundstation.keys.store import default_dir, key_path, new_key
+from groundstation.keys.store import default_dir, key_path, new_key, vehicle_keys
 
 __all__ = [
     "KeyFile",
@@ -24,5 +24,6 @@ __all__ = [
     "key_path",
     "load_key",
     "new_key",
+    "vehicle_keys",
     "write_key",
 ]

@@ -14,9 +14,11 @@ from __future__ import annotations
 import os
 import secrets
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
-from groundstation.keys.keyfile import KeyFile, check_name, write_key
+from groundstation.keys.errors import KeyFileError
+from groundstation.keys.keyfile import KeyFile, check_name, load_key, write_key
 from groundstation.keys.secret import Secret, check_passphrase
 
 SUFFIX = ".key"
@@ -57,3 +59,23 @@ def new_key(
     created = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(now))
     key = KeyFile(name, Secret.from_passphrase(phrase), created, phrase)
     return write_key(key_path(name, directory), key, force=force), key
+
+
+def vehicle_keys(specs: Sequence[str], names: Sequence[str]) -> dict[str, KeyFile]:
+    """``--radio-key NAME=KEYFILE`` options → each vehicle's loaded key (KEYFILE a path or a
+    key name, `key_path`). `KeyFileError` says what is wrong: the syntax, a vehicle that is
+    not flown, one given twice, or the key file's own refusal (missing, loose permissions)."""
+    out: dict[str, KeyFile] = {}
+    for spec in specs:
+        name, sep, path = spec.partition("=")
+        if not sep or not name or not path:
+            raise KeyFileError(f"--radio-key {spec!r}: give NAME=KEYFILE, e.g. quad1=quad1.key")
+        if name not in names:
+            raise KeyFileError(f"--radio-key {spec!r}: no vehicle {name!r} ({', '.join(names)})")
+        if name in out:
+            raise KeyFileError(f"--radio-key: {name} given twice")
+        try:
+            out[name] = load_key(key_path(path))
+        except KeyFileError as e:
+            raise KeyFileError(f"--radio-key {name}: {e}") from None
+    return out

@@ -8,68 +8,20 @@ from __future__ import annotations
 
 import collections
 import os
-import re
 import shutil
-import socket
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 import pytest
 
 from tests.support.paths import ROOT
+from tests.support.processes import Output, free_udp_port, stop
 
 pytestmark = pytest.mark.slow  # real-time flights of the emulator, MAVProxy as a subprocess
 
 MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-class Output:
-    """A subprocess's stdout collected by a thread; `expect` waits for a pattern after a mark."""
-
-    def __init__(self, proc: subprocess.Popen[str]) -> None:
-        self.lines: list[str] = []
-        self._lock = threading.Lock()
-        assert proc.stdout is not None
-        self._thread = threading.Thread(target=self._read, args=(proc.stdout,), daemon=True)
-        self._thread.start()
-
-    def _read(self, f) -> None:  # type: ignore[no-untyped-def]
-        for line in f:
-            with self._lock:
-                self.lines.append(line.rstrip("\n"))
-
-    def mark(self) -> int:
-        with self._lock:
-            return len(self.lines)
-
-    def expect(self, pattern: str, timeout: float, since: int = 0) -> re.Match[str]:
-        rx = re.compile(pattern)
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            with self._lock:
-                for line in self.lines[since:]:
-                    if m := rx.search(line):
-                        return m
-            time.sleep(0.05)
-        raise AssertionError(f"no {pattern!r} within {timeout} s:\n" + self.text()[-3000:])
-
-    def count(self, pattern: str) -> int:
-        rx = re.compile(pattern)
-        with self._lock:
-            return sum(1 for line in self.lines if rx.search(line))
-
-    def text(self) -> str:
-        with self._lock:
-            return "\n".join(self.lines)
 
 
 def start_groundstation(tmp: Path, script: str, url: str) -> subprocess.Popen[str]:
@@ -80,18 +32,6 @@ def start_groundstation(tmp: Path, script: str, url: str) -> subprocess.Popen[st
            "--scheduling", "normal", "--mavlink", url]  # fmt: skip
     return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})  # fmt: skip
-
-
-def stop(proc: subprocess.Popen[str], timeout: float = 15.0) -> int | None:
-    try:
-        return proc.wait(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        proc.terminate()
-        try:
-            return proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            return None
 
 
 # ------------------------------------------------------------------- pymavlink: rates
