@@ -186,17 +186,23 @@ def _sim_setup(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
 
 
 def _with_faults(spec: Any, args: argparse.Namespace) -> Any:
-    """The scenario's link with the `--fault`s (firmware_emu.faults.lockstep)."""
+    """`spec`, its `--fault`s checked now (refused before anything starts); `_faults` gives
+    them to the run."""
+    _faults(spec, args)
+    return spec
+
+
+def _faults(spec: Any, args: argparse.Namespace) -> Any:
+    """The run's `LockstepFaults` (firmware_emu.faults.lockstep), or None without `--fault`."""
     if not getattr(args, "fault", None):
-        return spec
+        return None
     from firmware_emu.faults.errors import FaultSpecError
-    from firmware_emu.faults.lockstep import lockstep_link
+    from firmware_emu.faults.lockstep import lockstep_faults
 
     try:
-        link, _ = lockstep_link(spec.link, args.fault, [v.name for v in spec.vehicles], args.seed)
+        return lockstep_faults(spec.link, args.fault, [v.name for v in spec.vehicles], args.seed)
     except FaultSpecError as e:
         raise _RefusedError(str(e)) from None
-    return dataclasses.replace(spec, link=link)
 
 
 def _check_firmware(args: argparse.Namespace, fw: dict[str, Any]) -> None:
@@ -271,7 +277,9 @@ def _sim_closed_loop(
     from firmware_emu.sim.outputs import plot_recording, recording_series, write_states_csv
     from firmware_emu.sim.runner import SimConfig, run_scenario
 
-    cfg = SimConfig(seed=args.seed, flight_s=args.duration, fw_overrides=fw)
+    faults = _faults(spec, args)
+    more = {} if faults is None else {"links": faults.links, "mocap_hidden": faults.mocap_hidden}
+    cfg = SimConfig(seed=args.seed, flight_s=args.duration, fw_overrides=fw, **more)
     described = _describe_run(args, spec, fw)
     for line in described:
         print(line)

@@ -3,12 +3,12 @@ sim` and `groundstation --emulate` (which passes them to serve): link loss, bit 
 latency and jitter, outages (at a time or at random), mocap dropouts per body, emulator
 restarts. The spec as data (`spec`), its parser (`parse`: the syntax is in its docstring),
 its mapping onto the XBee link model (`link.faulted_link`) and what a lockstep run can take
-(`lockstep.lockstep_link`). Pure. Errors: `FaultError`.
+(`lockstep.lockstep_faults`: per vehicle links and mocap dropouts). Pure. Errors: `FaultError`.
 """
 
 from firmware_emu.faults.errors import FaultError, FaultSpecError
 from firmware_emu.faults.link import faulted_link
-from firmware_emu.faults.lockstep import LOCKSTEP_REFUSES, lockstep_link
+from firmware_emu.faults.lockstep import LOCKSTEP_REFUSES, LockstepFaults, lockstep_faults
 from firmware_emu.faults.parse import parse_fault, parse_faults
 from firmware_emu.faults.spec import (
     KINDS,
@@ -27,11 +27,12 @@ __all__ = [
     "FaultError",
     "FaultPlan",
     "FaultSpecError",
+    "LockstepFaults",
     "RandomWindows",
     "Window",
     "WindowClock",
     "faulted_link",
-    "lockstep_link",
+    "lockstep_faults",
     "parse_fault",
     "parse_faults",
     "random_windows",

@@ -189,11 +189,13 @@ class SimLog:
             tp = self._topics.get(name) or self.topics(name)
             self.writer.write(tp.fw_trace, log_time_ns(t), trace_payload(t, rx, reply, imu, pulses))
 
-    def hl_tick(self, t: float, name: str, frame: MocapFrame, tick: StationTick) -> None:
+    def hl_tick(self, t: float, name: str, frame: MocapFrame | None, tick: StationTick) -> None:
+        """One station tick; ``frame`` None while motion capture misses the body (a dropout)."""
         tp = self.topics(name)
         tn = log_time_ns(t)
-        self.writer.write(tp.mocap_pose, tn, payloads.pose_in_frame(tn, frame.position, 0, 0,
-                                                                    frame.yaw))  # fmt: skip
+        if frame is not None:
+            self.writer.write(tp.mocap_pose, tn, payloads.pose_in_frame(tn, frame.position, 0, 0,
+                                                                        frame.yaw))  # fmt: skip
         if tick.hl is not None:
             self.writer.write(tp.hl_command, tn, payloads.hl_command_from_output(tick.hl))
             self._setpoint_marker(t, name, tick.hl.pos_sp)

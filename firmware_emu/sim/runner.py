@@ -21,6 +21,7 @@ import numpy as np
 
 from firmware_emu.autopilot.comms import Firmware
 from firmware_emu.autopilot.types import AutopilotMode
+from firmware_emu.link.setup import LinkSetup
 from firmware_emu.physics.dynamics import PSI
 from firmware_emu.physics.vehicles import VehicleParams
 from firmware_emu.scenarios.base import Recording, ScenarioResult, ScenarioSpec, VehicleRecord
@@ -57,6 +58,11 @@ class SimConfig:
     # onboard autopilot fields replaced on every vehicle (`firmware-emu sim --fw`); checked by
     # `check_fw_overrides`
     fw_overrides: Mapping[str, Any] = field(default_factory=dict)
+    # per vehicle, its link instead of the scenario's (`firmware_emu.faults`: a :VEHICLE fault)
+    links: Mapping[str, LinkSetup] = field(default_factory=dict)
+    # (vehicle, t) → whether motion capture misses that body now (a mocap dropout); the frame's
+    # noise is still drawn, so the random streams stay those of a run without the dropout
+    mocap_hidden: Callable[[str, float], bool] | None = None
 
 
 def _mode(onboard: Onboard, t: float) -> AutopilotMode:
@@ -143,7 +149,8 @@ def _fly(
         stations[vs.name] = VehicleStation(
             vs.name, hl_params_for(v.params, vs.gains or spec.gains), st_cfg
         )
-        links[vs.name] = LockstepLink(v.onboard, spec.link, rng.spawn(1)[0])
+        link_setup = cfg.links.get(vs.name, spec.link)
+        links[vs.name] = LockstepLink(v.onboard, link_setup, rng.spawn(1)[0])
         rec.vehicles[vs.name] = VehicleRecord()
     gs = Fleet(stations)
     if log is not None:  # how each firmware twin was built (fw/config, for replay)
@@ -196,10 +203,13 @@ def _fly(
             for name in stations:
                 y = world.vehicles[name].state
                 noise = rng.normal(0.0, cfg.mocap_sigma_m, 3)
+                yaw_noise = rng.normal(0.0, cfg.mocap_yaw_sigma_rad)
+                if cfg.mocap_hidden is not None and cfg.mocap_hidden(name, t):
+                    continue  # unseen: Fleet.tick takes a missing frame as a dropout
                 frames[name] = MocapFrame(
                     t,
                     (float(y[0] + noise[0]), float(y[1] + noise[1]), float(y[2] + noise[2])),
-                    float(y[PSI] + rng.normal(0.0, cfg.mocap_yaw_sigma_rad)),
+                    float(y[PSI] + yaw_noise),
                 )
             ticks = gs.tick(t, frames)
             if plan is not None and math.isnan(rec.coupling_detected_t):
@@ -215,7 +225,7 @@ def _fly(
                 vr.hl_t.append(tau)
                 vr.hl_saturated.append(bool(sat))
                 if log is not None:
-                    log.hl_tick(t, name, frames[name], tick)
+                    log.hl_tick(t, name, frames.get(name), tick)
         # -- links: bytes through the radio model into each firmware twin's parser ---------
         for name, link in links.items():
             for msg in link.tick(t):

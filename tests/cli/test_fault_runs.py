@@ -134,6 +134,30 @@ def test_sim_outage_and_loss(tmp_path: Path) -> None:
     assert abs(lost - 0.2) < 4.5 * sigma, (lost, sent)
 
 
+def test_sim_faults_for_one_vehicle_and_a_mocap_dropout(tmp_path: Path) -> None:
+    """Lockstep: an outage on quad2 only (quad1's link untouched) and quad1's body unseen by
+    motion capture for 1 s (SimConfig.links, SimConfig.mocap_hidden)."""
+    out = tmp_path / "two.mcap"
+    cmd = [str(BIN / "firmware-emu"), "sim", "two-vehicles", "--calibration-s", "1", "--quiet",
+           "--duration", "8", "--out", str(out), "--fault", "outage@4s+1s:quad2",
+           "--fault", "mocap-dropout@5s+1s:quad1"]  # fmt: skip
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=180, cwd=ROOT)
+    assert p.returncode in (0, 1), p.stdout + p.stderr
+    rx = {v: {m.log_time_ns / 1e9: len(bytes.fromhex(m.data["rx"]))
+              for m in read_messages(out, [f"/{v}/fw/trace"])}
+          for v in ("quad1", "quad2")}  # fmt: skip
+    assert sum(n for t, n in rx["quad2"].items() if 4.04 <= t < 5.0) == 0  # its outage
+    assert sum(n for t, n in rx["quad1"].items() if 4.04 <= t < 5.0) > 0  # not quad1's
+    seen = {v: [m.log_time_ns / 1e9 for m in read_messages(out, [f"/{v}/mocap/pose"])]
+            for v in ("quad1", "quad2")}  # fmt: skip
+    assert not [t for t in seen["quad1"] if 5.0 < t < 6.0]  # quad1 unseen in its dropout
+    assert [t for t in seen["quad2"] if 5.0 < t < 6.0]  # quad2 still seen
+    # the lockstep station coasts on its filter (the runtime's hold-then-land policy is the
+    # live station's): its set points go on through the dropout
+    sp = [m.log_time_ns / 1e9 for m in read_messages(out, ["/quad1/setpoint"])]
+    assert len([t for t in sp if 5.0 < t < 6.0]) >= 18
+
+
 def test_groundstation_emulate_with_an_outage(tmp_path: Path) -> None:
     script = tmp_path / "watch.flight"
     script.write_text("wait ready * timeout=60\nsleep 6\n")

@@ -149,8 +149,7 @@ def test_flying_refuses_bad_options_before_anything_starts(
         (["serve", "--fault", "outage@3s"], "at character 10: expected +DURATION"),
         (["serve", "--fault", "loss=5%", "--fault", "loss=1%"], "given twice"),
         (["sim", "hover", "--fault", "restart@5s", "--out", "s.mcap"], "no emulator process"),
-        (["sim", "hover", "--fault", "mocap-dropout@5s+1s", "--out", "s.mcap"], "no motion"),
-        (["sim", "two-vehicles", "--fault", "loss=1%:quad1", "--out", "s.mcap"], "same link"),
+        (["sim", "two-vehicles", "--fault", "loss=1%:quad9", "--out", "s.mcap"], "quad9"),
     ],
     ids=lambda v: " ".join(v) if isinstance(v, list) else "",
 )
