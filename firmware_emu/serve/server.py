@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import importlib
 import os
 import signal
 import socket
@@ -175,7 +176,7 @@ def serve(opts: ServeOptions) -> int:
     restart_at: float | None = None
     boundary: dict[str, tuple[bytes, bytes]] = {}  # this tick's firmware rx/reply (fw/trace)
     print("ready", flush=True)
-    _warm_up(setups[0][1])
+    _warm_up(setups[0][1], coupled=opts.couple is not None)
     gc.collect()
     gc.freeze()  # the setup's objects (numba, numpy, the world) out of the collector's way
     stop = StopFlag()
@@ -292,8 +293,14 @@ def _close_onboards(onboards: Iterable[Onboard]) -> None:
         ob.close()
 
 
-def _warm_up(params: VehicleParams) -> None:
+def _warm_up(params: VehicleParams, coupled: bool = False) -> None:
     """Load the compiled integrator (numba cache) before the clock starts: the first call
-    costs 100–300 ms, which would otherwise be the loop's first, badly late, tick."""
+    costs 100–300 ms, which would otherwise be the loop's first, badly late, tick. A coupled
+    pair also loads the contact and capture solvers now (scipy: ~0.3-0.4 s at the first
+    contact otherwise, a stall of the 200 Hz loop that the ground station saw as lost
+    motion capture and lost telemetry at the moment of docking)."""
+    if coupled:  # coupling.impact's solve_ivp, coupling.capture's brentq
+        for module in ("scipy.integrate", "scipy.optimize"):
+            importlib.import_module(module)
     scratch = Plant(params, Plant.hover_state(params, 1.0))
     scratch.step([params.hover_pulse_us] * params.n_rotors, 0.005)
