@@ -16,7 +16,7 @@ import pytest
 from rich.text import Text
 from textual.widgets import Input, Static
 
-from groundstation.bus import SetTarget, VehicleAction, VehicleView
+from groundstation.bus import SetTarget, Snapshot, VehicleAction, VehicleView
 from groundstation.runtime.emulator import Emulator, EmulatorOptions
 from groundstation.runtime.process import RuntimeProcess
 from groundstation.scenarios.catalogue import DOCK
@@ -51,11 +51,26 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
             def view(v: str) -> VehicleView | None:
                 return app.column(v).panel.view if v in app.vehicles else None
 
+            def state() -> str:
+                # what the operator would see, for the failure message
+                views = {v: view(v) for v in app.vehicles}
+                modes = {
+                    v: (w.station_mode, w.vehicle_mode, w.armed, w.failsafe, w.position)
+                    for v, w in views.items()
+                    if w is not None
+                }
+                status = app.query("#scenario-status")
+                answer = plain(status.first(Static)) if status else ""
+                return (
+                    f"views {modes}; modes seen {seen}; scenario {answer!r}; "
+                    f"schedule {list(app.schedule_lines)}"
+                )
+
             async def until(what: str, pred: Callable[[], bool], timeout: float) -> None:
                 t0 = time.monotonic()
                 while not pred():
                     if time.monotonic() - t0 > timeout:
-                        raise AssertionError(f"timed out waiting for {what}")
+                        raise AssertionError(f"timed out waiting for {what}: {state()}")
                     await pilot.pause(0.05)
 
             def err(v: str, target: tuple[float, float, float]) -> float:
@@ -67,6 +82,24 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
             def calibrated(v: str) -> bool:
                 w = view(v)
                 return w is not None and (w.vehicle_mode or "").upper() == "DISARMED"
+
+            # every station mode each vehicle's panel was handed, and the screen drawn after each
+            # snapshot in which a vehicle was coupled (the first few)
+            seen: dict[str, list[str]] = {"quad1": [], "quad2": []}
+            coupled_screens: list[str] = []
+
+            def record(snap: Snapshot | None) -> None:
+                if snap is None:
+                    return
+                for w in snap.vehicles:
+                    if w.name in seen and (not seen[w.name] or seen[w.name][-1] != w.station_mode):
+                        seen[w.name].append(w.station_mode)
+                if len(coupled_screens) < 40 and any(
+                    w.station_mode == "coupled" for w in snap.vehicles
+                ):
+                    app.call_after_refresh(lambda: coupled_screens.append(screen_text(app)))
+
+            app.watch(app, "snapshot", record, init=False)
 
             await until("both calibrated", lambda: calibrated("quad1") and calibrated("quad2"), 30)
             client.send(VehicleAction("*", "arm"))
@@ -131,15 +164,22 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
             retunes = [line for line in app.schedule_lines if "retuned" in line]
             assert all("stage " in line for line in retunes), retunes
 
-            await until("coupled", lambda: (w := view("quad1")) is not None
-                        and w.station_mode == "coupled", 45)  # fmt: skip
-            w2 = view("quad2")
-            assert w2 is not None and w2.station_mode == "coupled"
-            # the joint schedule drawn in whichever stage is in force by then (moderate for its
-            # first >= 4 s; a loaded machine may draw it later, in aggressive)
-            await until("coupling drawn", lambda: shows("station coupled",
-                        "static-coupling: coupled")() and (shows("joint:moderate")()
-                        or shows("joint:aggressive")()), 15)  # fmt: skip
+            # the coupled phase is seen in the snapshots' history and the screens drawn from them:
+            # on a loaded machine the retune above can take long enough for the stack to have
+            # coupled, flown its joint schedule and landed before this line runs
+            await until("coupled", lambda: "coupled" in seen["quad1"] and "coupled" in
+                        seen["quad2"], 45)  # fmt: skip
+
+            def coupling_drawn(text: str) -> bool:
+                # the joint schedule drawn in whichever stage is in force by then (moderate for
+                # its first >= 4 s; a loaded machine may draw it later, in aggressive)
+                return (
+                    "station coupled" in text
+                    and "static-coupling: coupled" in text
+                    and ("joint:moderate" in text or "joint:aggressive" in text)
+                )
+
+            await until("coupling drawn", lambda: any(map(coupling_drawn, coupled_screens)), 15)
 
             await until("the stack landed", lambda: all((w := view(v)) and w.station_mode ==
                         "idle" for v in app.vehicles), 40)  # fmt: skip
