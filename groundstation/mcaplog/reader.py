@@ -1,4 +1,4 @@
-"""Read quadlink MCAP logs back: decoded messages and a per-channel summary.
+"""Read quadlink MCAP logs back: decoded messages, a per-channel summary, the metadata.
 
 Reading is sequential (`mcap.stream_reader.StreamReader`), in file order, so it works the
 same on a finished file and on one whose writer crashed or is still open (no summary, no
@@ -6,55 +6,30 @@ footer, maybe a half-written record at the end): with `allow_truncated=True` (th
 messages up to the last complete chunk are returned and the damaged tail is ignored.
 Messages come in file order, which is write order; sort by `log_time_ns` if you need to.
 
-Speed: the default `backend="fast"` parses records with `struct.unpack_from` over each
-decompressed chunk (no per-field stream reads, no `Message` objects) and decodes JSON with
-`fastjson` (orjson); it yields the same messages as the library's `StreamReader`, which
-`backend="mcap"` still uses (with stdlib json) for cross-checks and benchmarks. A chunk's
-messages come only once the whole chunk has been read and decompressed, as with the library.
+Speed: the default `backend="fast"` parses records with `scan.fast_records` (`struct` over
+each decompressed chunk, no `Message` objects) and decodes JSON with `fastjson` (orjson); it
+yields the same messages as the library's `StreamReader`, which `backend="mcap"` still uses
+(with stdlib json) for cross-checks and benchmarks. A chunk's messages come only once the whole
+chunk has been read and decompressed, as with the library. `metadata_records` and
+`read_metadata` open no chunk at all (`scan.top_level_records`).
 """
 
 from __future__ import annotations
 
 import json
 import os
-import struct
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
-from io import BytesIO
+from functools import partial
 from typing import IO, Any, Literal
 
-from mcap.data_stream import ReadDataStream
-from mcap.exceptions import (
-    EndOfFile,
-    InvalidMagic,
-    McapError,
-    RecordLengthLimitExceeded,
-    UnsupportedCompressionError,
-)
 from mcap.opcode import Opcode
-from mcap.records import (
-    Channel,
-    DataEnd,
-    Footer,
-    Header,
-    McapRecord,
-    Message,
-    Metadata,
-    Schema,
-)
-from mcap.stream_reader import StreamReader
+from mcap.records import Channel, Footer, Header, McapRecord, Metadata, Schema
 
 from groundstation.mcaplog import fastjson
 from groundstation.mcaplog.errors import McapLogError
-
-try:  # zstandard raises its own error type on a truncated chunk
-    from zstandard import ZstdError as _ZstdError
-except ImportError:  # pragma: no cover
-    _ZstdError = McapError  # type: ignore[assignment,misc]
-
-_TRUNCATION_ERRORS = (
-    McapError, struct.error, _ZstdError, EOFError, ValueError, MemoryError, OverflowError
-)  # fmt: skip
+from groundstation.mcaplog.scan import TRUNCATION_ERRORS as _TRUNCATION_ERRORS
+from groundstation.mcaplog.scan import RawMessage, record_parser, top_level_records
 
 
 @dataclass(frozen=True)
@@ -113,141 +88,17 @@ class LogSummary:
 
 
 Backend = Literal["fast", "mcap"]
-RECORD_SIZE_LIMIT = 1 << 30
-MAGIC = b"\x89MCAP0\r\n"
-_REC_HEAD = struct.Struct("<BQ")  # opcode, length
-_MSG_HEAD = struct.Struct("<HIQQ")  # channel, sequence, log time, publish time
-_CHUNK_HEAD = struct.Struct("<QQQII")  # start, end, uncompressed size, crc, compression length
-_U64 = struct.Struct("<Q")
-_OP_MESSAGE = int(Opcode.MESSAGE)
-_OP_CHUNK = int(Opcode.CHUNK)
-_OP_SCHEMA = int(Opcode.SCHEMA)
-_OP_CHANNEL = int(Opcode.CHANNEL)
-_OP_FOOTER = int(Opcode.FOOTER)
+RUN_METADATA = "quadlink"  # the metadata record `LogWriter(metadata=...)` writes
 
-# A message from the fast parser: (channel_id, sequence, log_time, publish_time, data).
-_RawMessage = tuple[int, int, int, int, bytes]
-
-# The top-level records the readers here use; indexes, statistics and attachments are skipped
-# unparsed (they repeat what the chunks hold), which saves ~40 % of a read.
-_TOP_LEVEL: dict[int, Callable[[ReadDataStream], McapRecord]] = {
-    int(Opcode.CHANNEL): Channel.read,
-    int(Opcode.DATA_END): DataEnd.read,
-    int(Opcode.FOOTER): Footer.read,
-    int(Opcode.HEADER): Header.read,
-    int(Opcode.METADATA): Metadata.read,
-    int(Opcode.SCHEMA): Schema.read,
-}
-
-
-def _read_exact(f: IO[bytes], n: int) -> bytes:
-    data = f.read(n)
-    if len(data) != n:
-        raise EndOfFile(f"record cut short: {len(data)} of {n} bytes")
-    return data
-
-
-def _read_magic(f: IO[bytes]) -> None:
-    magic = _read_exact(f, len(MAGIC))
-    if magic != MAGIC:
-        raise InvalidMagic(tuple(magic))
-
-
-def _decompress(compression: str, data: bytes, size: int) -> bytes:
-    if compression == "zstd":
-        try:
-            import zstandard
-        except ImportError as exc:  # pragma: no cover
-            raise UnsupportedCompressionError("zstandard") from exc
-        return bytes(zstandard.decompress(data, size))
-    if compression == "lz4":
-        try:
-            import lz4.frame
-        except ImportError as exc:  # pragma: no cover
-            raise UnsupportedCompressionError("lz4") from exc
-        return bytes(lz4.frame.decompress(data))
-    return data  # "" (or an unknown name, read as uncompressed like the library does)
-
-
-def _chunk_records(body: bytes) -> list[Any]:
-    """The schemas, channels and messages of one chunk record's body, in order."""
-    _start, _end, size, _crc, clen = _CHUNK_HEAD.unpack_from(body, 0)
-    compression = body[32 : 32 + clen].decode()
-    (dlen,) = _U64.unpack_from(body, 32 + clen)
-    data = _decompress(compression, body[40 + clen : 40 + clen + dlen], size)
-    out: list[Any] = []
-    append = out.append
-    rec_head = _REC_HEAD.unpack_from
-    msg_head = _MSG_HEAD.unpack_from
-    off, end = 0, len(data)
-    while off < end:
-        opcode, length = rec_head(data, off)
-        off += 9
-        if opcode == _OP_MESSAGE:
-            cid, seq, log_time, pub_time = msg_head(data, off)
-            append((cid, seq, log_time, pub_time, data[off + 22 : off + length]))
-        elif opcode == _OP_CHANNEL:
-            append(Channel.read(ReadDataStream(BytesIO(data[off : off + length]))))
-        elif opcode == _OP_SCHEMA:
-            append(Schema.read(ReadDataStream(BytesIO(data[off : off + length]))))
-        off += length
-    if off > end:
-        raise EndOfFile("chunk record runs past the chunk's data")
-    return out
-
-
-def _fast_records(f: IO[bytes]) -> Iterator[McapRecord | _RawMessage]:
-    """Records in file order, chunks opened; messages as `_RawMessage` tuples."""
-    _read_magic(f)
-    read = f.read
-    while True:
-        head = read(9)
-        if len(head) != 9:
-            raise EndOfFile(f"record header cut short: {len(head)} of 9 bytes")
-        opcode, length = _REC_HEAD.unpack(head)
-        if length > RECORD_SIZE_LIMIT:
-            raise RecordLengthLimitExceeded(opcode, length, RECORD_SIZE_LIMIT)
-        body = _read_exact(f, length)
-        if opcode == _OP_CHUNK:
-            yield from _chunk_records(body)
-        elif opcode == _OP_MESSAGE:
-            cid, seq, log_time, pub_time = _MSG_HEAD.unpack_from(body, 0)
-            yield (cid, seq, log_time, pub_time, body[22:])
-        else:
-            parse = _TOP_LEVEL.get(opcode)
-            if parse is not None:
-                yield parse(ReadDataStream(BytesIO(body)))
-            if opcode == _OP_FOOTER:
-                _read_magic(f)
-                return
-
-
-def _mcap_records(f: IO[bytes]) -> Iterator[McapRecord | _RawMessage]:
-    """The library's streaming reader, messages turned into `_RawMessage` tuples."""
-    for record in StreamReader(f, record_size_limit=RECORD_SIZE_LIMIT).records:
-        if isinstance(record, Message):
-            yield (
-                record.channel_id,
-                record.sequence,
-                record.log_time,
-                record.publish_time,
-                record.data,
-            )
-        else:
-            yield record
+_Scan = Callable[[IO[bytes]], Iterator[McapRecord | RawMessage]]
 
 
 def _records(
-    path: str | os.PathLike[str],
-    allow_truncated: bool,
-    state: dict[str, Any],
-    backend: Backend = "fast",
-) -> Iterator[McapRecord | _RawMessage]:
-    if backend not in ("fast", "mcap"):
-        raise ValueError(f"unknown backend {backend!r} (fast or mcap)")
+    path: str | os.PathLike[str], allow_truncated: bool, state: dict[str, Any], scan: _Scan
+) -> Iterator[McapRecord | RawMessage]:
     with open(path, "rb") as f:
         try:  # the consumer's own exceptions never come in here, only the reader's
-            yield from _fast_records(f) if backend == "fast" else _mcap_records(f)
+            yield from scan(f)
         except _TRUNCATION_ERRORS as exc:
             if not allow_truncated:
                 raise McapLogError(f"{path}: unreadable or truncated MCAP ({exc})") from exc
@@ -260,7 +111,7 @@ def _iter(
     allow_truncated: bool,
     state: dict[str, Any],
     backend: Backend = "fast",
-) -> Iterator[tuple[Channel, str, _RawMessage]]:
+) -> Iterator[tuple[Channel, str, RawMessage]]:
     """(channel, schema name, message) of the wanted topics; the header's profile, channels
     and whether the footer was seen go into `state`."""
     wanted = None if topics is None else set(topics)
@@ -269,7 +120,8 @@ def _iter(
     # channel id -> (channel, schema name), or None for an unwanted topic; rebuilt whenever a
     # schema or channel record comes (a later schema record can name an earlier channel's)
     resolved: dict[int, tuple[Channel, str] | None] = {}
-    for record in _records(path, allow_truncated, state, backend):
+    scan = record_parser(backend)
+    for record in _records(path, allow_truncated, state, scan):
         if type(record) is tuple:
             cid = record[0]
             try:
@@ -373,3 +225,42 @@ def summary(
         complete=bool(state.get("complete", False)),
         tail_error=str(state.get("tail_error", "")),
     )
+
+
+@dataclass(frozen=True)
+class MetadataRecord:
+    """One metadata record of a log: its name (`RUN_METADATA`, `clock.CLOCK_METADATA`, ...)
+    and its string key-values."""
+
+    name: str
+    values: dict[str, str]
+
+
+_metadata_scan: _Scan = partial(top_level_records, opcodes=(Opcode.METADATA,))
+
+
+def metadata_records(
+    path: str | os.PathLike[str], *, allow_truncated: bool = True
+) -> list[MetadataRecord]:
+    """Every metadata record of a log, in file order. Only the records outside chunks are read
+    (chunks are sought past unopened), so this is cheap on a long log, and needs no summary:
+    a log whose writer crashed or is still open gives the records before the damage."""
+    return list(_metadata(path, allow_truncated))
+
+
+def _metadata(path: str | os.PathLike[str], allow_truncated: bool) -> Iterator[MetadataRecord]:
+    for r in _records(path, allow_truncated, {}, _metadata_scan):
+        if isinstance(r, Metadata):
+            yield MetadataRecord(r.name, dict(r.metadata))
+
+
+def read_metadata(
+    path: str | os.PathLike[str], name: str = RUN_METADATA, *, allow_truncated: bool = True
+) -> dict[str, str]:
+    """The key-values of the log's first metadata record called `name` (by default the run's:
+    scenario, seed, faults, restarts, ...); {} when it has none. Values are strings as
+    written: `float(read_metadata(p).get("fault_offset_s", "0"))`."""
+    for rec in _metadata(path, allow_truncated):  # it stops reading at the first
+        if rec.name == name:
+            return rec.values
+    return {}

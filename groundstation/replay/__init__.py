@@ -1,8 +1,9 @@
 """Replay of MCAP logs in the TUI, and the station's estimate against the emulator's truth.
 
 `ReplayClient` is a `bus.RuntimeClient` whose snapshots come from logs on one clock
-(`merged_messages`, `Timeline`); `fold` turns logged messages into the TUI's views; `truth_tracks`
-and `truth_check` measure error and lag of the estimate (pure, in `truth`).
+(`merged_messages`, `Timeline`); `fold` turns logged messages into the TUI's views;
+`vehicle_series` gathers what a log holds of each vehicle's motion, and `truth_tracks` and
+`truth_check` measure error and lag of the estimate (pure, in `truth`).
 """
 
 from groundstation.replay.client import (
@@ -12,7 +13,7 @@ from groundstation.replay.client import (
     Timeline,
     merged_messages,
 )
-from groundstation.replay.tracks import truth_check, truth_tracks
+from groundstation.replay.tracks import VehicleSeries, truth_check, truth_tracks, vehicle_series
 from groundstation.replay.truth import Series, Tracks, clock_offset, error_at, fit_lag
 
 __all__ = [
@@ -22,10 +23,12 @@ __all__ = [
     "Series",
     "Timeline",
     "Tracks",
+    "VehicleSeries",
     "clock_offset",
     "error_at",
     "fit_lag",
     "merged_messages",
     "truth_check",
     "truth_tracks",
+    "vehicle_series",
 ]

@@ -22,10 +22,9 @@ import threading
 from pathlib import Path
 
 import pytest
-from mcap.reader import make_reader
 
 from groundstation.cli.logs import logged_faults
-from groundstation.mcaplog.reader import read_messages
+from groundstation.mcaplog.reader import read_messages, read_metadata
 from groundstation.mocap.mavlink import MocapDecoder
 from groundstation.protocol import v2
 from groundstation.protocol.messages import Setpoint
@@ -33,11 +32,6 @@ from tests.support.paths import ROOT
 
 pytestmark = pytest.mark.slow  # real-time emulator runs, subprocesses
 BIN = Path(sys.executable).parent
-
-
-def _metadata(path: Path) -> dict[str, str]:
-    with path.open("rb") as f:
-        return next(m.metadata for m in make_reader(f).iter_metadata() if m.name == "quadlink")
 
 
 def _times(path: Path, topic: str) -> list[float]:
@@ -94,11 +88,11 @@ def test_serve_outage_mocap_dropout_and_restart(tmp_path: Path) -> None:
     assert _within(q2, 0.5, 1.0) > 20 and _within(q2, 1.7, 2.9) > 50
     assert _within(q1, 1.0, 1.6) > 30
     # the restart: serve re-executed itself, the second log carries on from 3 s
-    meta = _metadata(log)
+    meta = read_metadata(log)
     assert meta["faults"] == "outage@1.5s+1s:quad1 mocap-dropout@1s+0.6s:quad2 restart@3s"
     assert meta["restarts"] == "0"
     second = tmp_path / "emu-restart1.mcap"
-    meta2 = _metadata(second)
+    meta2 = read_metadata(second)
     assert meta2["restarts"] == "1" and abs(float(meta2["fault_offset_s"]) - 3.0) < 0.1
     t2 = _times(second, "/quad1/serial/tx")
     assert t2 and max(t2) > 1.5  # it ran its remaining ~2 s
@@ -117,7 +111,7 @@ def test_sim_outage_and_loss(tmp_path: Path) -> None:
            "loss=20%"]  # fmt: skip
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=180, cwd=ROOT)
     assert p.returncode in (0, 1), p.stdout + p.stderr  # 1: the hover under 20 % loss may fail
-    meta = _metadata(out)
+    meta = read_metadata(out)
     assert meta["faults"] == "outage@5s+1s loss=20%" and meta["fault_seed"] == "0"
     rx: dict[float, int] = {}
     for m in read_messages(out, ["/quad1/fw/trace"]):
@@ -175,8 +169,8 @@ def test_groundstation_emulate_with_an_outage(tmp_path: Path) -> None:
         gaps[name] = max(b - a for a, b in itertools.pairwise(ts))
     assert 1.3 < gaps["quad1"] < 2.2, gaps  # the outage, seen by the station
     assert gaps["quad2"] < 0.6, gaps
-    meta = _metadata(tmp_path / "gs-emu.mcap")
+    meta = read_metadata(tmp_path / "gs-emu.mcap")
     assert json.dumps(meta["faults"]) == json.dumps("outage@3s+1.5s:quad1 ber=1e-5")
-    gs_meta = _metadata(tmp_path / "gs.mcap")  # the station's own log records them too
+    gs_meta = read_metadata(tmp_path / "gs.mcap")  # the station's own log records them too
     assert gs_meta["faults"] == "outage@3s+1.5s:quad1 ber=1e-5"
     assert "outage 3+1.5 s" in json.loads(gs_meta["fault_lines"])["quad1"]

@@ -1,7 +1,8 @@
-"""The soak benchmark's 60 s version (benchmarks/soak.py): two vehicles over ptys under 5 %
-loss, a 1e-4 bit error rate, an outage each, two emulator restarts and a motion-capture dropout
-each; every check of the full 10 minute run must hold (no crash, no geofence excursion, every
-failsafe stage warranted, no corrupt frame accepted, no log gap past its outage)."""
+"""The soak benchmark's 60 s version (`python -m benchmarks.soak`): two vehicles over ptys
+under 5 % loss, a 1e-4 bit error rate, an outage each, two emulator restarts and a
+motion-capture dropout each; every check of the full 10 minute run must hold (no crash, no
+geofence excursion, every failsafe stage warranted, no corrupt frame accepted, no log gap past
+its outage)."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 @pytest.mark.timeout(400)
 def test_a_minute_of_faults_loses_nothing(tmp_path: Path) -> None:
     p = subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / "soak.py"), "--duration", "60",
+        [sys.executable, "-m", "benchmarks.soak", "--duration", "60",
          "--out", str(tmp_path), "--json"],
         capture_output=True, text=True, timeout=360, cwd=ROOT,
     )  # fmt: skip
