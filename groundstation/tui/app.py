@@ -1,8 +1,9 @@
 """The operator's app: polls a `RuntimeClient`, routes snapshots down, sends requests up.
 
-Thin on purpose: every panel is a widget in `groundstation.tui.widgets`; this file holds the
-bindings, the poll timer, and the routing. `run_tui(client)` is the entry point that
-`groundstation --emulate` (and the hardware command) call.
+Thin on purpose: every panel is a widget in `groundstation.tui.widgets`; the runtime's items
+are read in `feed`, requests go up through `uplink`, the live keys act in `live` and the replay
+keys in `replay`. This file holds the bindings, the poll timer, and the routing. `run_tui(client)`
+is the entry point that `groundstation --emulate` (and the hardware command) call.
 """
 
 from __future__ import annotations
@@ -17,9 +18,8 @@ from textual import on
 from textual.app import App, ComposeResult
 from textual.binding import Binding, BindingsMap, BindingType
 from textual.command import Provider
-from textual.containers import Horizontal
 from textual.reactive import reactive
-from textual.widgets import Button, Footer, Static
+from textual.widgets import Button, Footer
 
 from groundstation.bus import (
     EventRecord,
@@ -27,28 +27,32 @@ from groundstation.bus import (
     RuntimeClient,
     SetGains,
     SetTarget,
-    Shutdown,
     Snapshot,
     StartScenario,
     UiRequest,
     VehicleAction,
 )
-from groundstation.tui.bindings import ALWAYS, BINDINGS, NUDGE_M, NUDGE_YAW_DEG, replay_bindings
+from groundstation.tui.bindings import ALWAYS, BINDINGS, replay_bindings
 from groundstation.tui.commands import QuadlinkCommands
-from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected, request_text
-from groundstation.tui.replay.actions import REPLAY_REFUSAL, ReplayActions, live_only_refusal
+from groundstation.tui.feed import RuntimeFeed, latest_snapshot, log_title
+from groundstation.tui.live import LiveActions
+from groundstation.tui.messages import ApplyStaged, Request, VehicleSelected
+from groundstation.tui.replay.actions import ReplayActions, live_only_refusal
 from groundstation.tui.replay.controls import ReplayControls
-from groundstation.tui.status import status_text
-from groundstation.tui.widgets.column import VehicleColumn, column_id
+from groundstation.tui.uplink import Uplink
+from groundstation.tui.widgets.column import VehicleColumn
 from groundstation.tui.widgets.event_log import EventLog
+from groundstation.tui.widgets.fleet import VehicleColumns
 from groundstation.tui.widgets.help_screen import HelpScreen
 from groundstation.tui.widgets.replay_bar import ReplayBar
 from groundstation.tui.widgets.scenario_panel import ScenarioPanel
+from groundstation.tui.widgets.topbar import TopBar
 
 
 class QuadlinkApp(App[None], inherit_bindings=False):
-    """The operator's app. Owns its panels, the poll of `client` and, in a replay, the replay
-    keys' `ReplayActions` (handed the replay, the event log and the replay bar's repaint)."""
+    """The operator's app. Owns its panels, the poll of `client` (`RuntimeFeed`), the requests
+    up (`Uplink`), the live keys' `LiveActions` and, in a replay, the replay keys'
+    `ReplayActions` (handed the replay, the event log and the replay bar's repaint)."""
 
     CSS_PATH = "quadlink.tcss"
     AUTO_FOCUS = None  # letters are commands; a field takes them only when the operator clicks it
@@ -77,14 +81,13 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         self.title = title
         self.poll_interval_s = poll_interval_s
         self.vehicles: list[str] = list(vehicles)
-        self.schedule_lines: deque[str] = deque(maxlen=12)
-        self.shutdown_sent = False
-        self.client_error: str | None = None
-        self._last_snapshot_wall: float | None = None
-        self._status_plain = ""
         self._started_wall = self.clock()
         # a replay (ReplayClient or alike): replay bar and keys; live-only keys refuse
         self.replay: ReplayControls | None = client if isinstance(client, ReplayControls) else None
+        self.feed = RuntimeFeed(client, self.log_event)
+        self.uplink = Uplink(
+            client, self.log_event, self._runtime_t, replay=self.replay is not None
+        )
         self.replay_bar: ReplayBar | None = None  # made in compose, in a replay
         self.replay_actions: ReplayActions | None = (
             None
@@ -99,19 +102,13 @@ class QuadlinkApp(App[None], inherit_bindings=False):
     # ------------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
         # references, not queries: `App.query` searches the active screen, which may be a modal
-        self.status_bar = Static("", id="status")
-        self.vehicles_box = Horizontal(id="vehicles")
+        topbar = TopBar(self.clock, self._started_wall, live=self.replay is None, id="topbar")
+        self.status_bar = topbar.status
+        self.vehicles_box = VehicleColumns(id="vehicles")
+        self.live = LiveActions(self.vehicles_box, self.send, self.log_event)
         self.event_log = EventLog(id="log")
         self.scenario_panel = ScenarioPanel(id="scenario")
-        with Horizontal(id="topbar"):
-            yield self.status_bar
-            # for the mouse only: never focusable, so Tab + Enter cannot press KILL by accident
-            update = Button("Update set points  u", id="update", variant="primary", compact=True)
-            kill = Button("KILL ALL  ctrl+k", id="kill", variant="error", compact=True)
-            for button in (update, kill):
-                button.can_focus = False
-                button.display = self.replay is None  # a replay cannot fly anything
-                yield button
+        yield topbar
         self.replay_bar = None
         if self.replay is not None:
             self.replay_bar = ReplayBar(self.replay, id="replay-bar")
@@ -128,12 +125,8 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         self.set_interval(self.poll_interval_s, self._poll)
 
     async def _ensure_columns(self, names: list[str]) -> None:
-        have = [c.vehicle for c in self.columns()]
-        if have == names:
+        if not await self.vehicles_box.ensure(names):
             return
-        box = self.vehicles_box
-        await box.remove_children()
-        await box.mount_all(VehicleColumn(n) for n in names)
         self.vehicles = list(names)
         if self.selected not in names:
             self.selected = names[0] if names else None
@@ -141,35 +134,35 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             self.watch_selected(self.selected)
 
     def columns(self) -> list[VehicleColumn]:
-        return list(self.vehicles_box.query_children(VehicleColumn))
+        return self.vehicles_box.columns()
 
     def column(self, vehicle: str) -> VehicleColumn:
-        return self.vehicles_box.query_one(f"#{column_id(vehicle)}", VehicleColumn)
+        return self.vehicles_box.column(vehicle)
+
+    @property
+    def schedule_lines(self) -> deque[str]:
+        """The recent gain-schedule changes (the scenario panel shows them)."""
+        return self.feed.schedule_lines
+
+    @property
+    def client_error(self) -> str | None:
+        """Why the client failed, once it has (the status bar shows it)."""
+        return self.feed.error
 
     # ------------------------------------------------------------------ state down
     async def _poll(self) -> None:
         if not self.is_running:  # shutting down: the panels are being removed
             return
-        try:
-            items = self.client.poll()
-        except Exception as e:  # the runtime died: say so once, keep the UI up
-            if self.client_error is None:
-                self.client_error = f"runtime unreachable: {e!r}"
-                self.log_event(None, "error", self.client_error)
-            items = []
-        last = max((i for i, item in enumerate(items) if isinstance(item, Snapshot)), default=-1)
+        items = self.feed.poll()
+        last = latest_snapshot(items)
         for i, item in enumerate(items):
             if isinstance(item, Snapshot):
                 if i == last:
                     await self._on_snapshot(item)
                 else:  # a backlog: plots take every sample, panels only the newest
-                    self._plot_only(item)
+                    self.vehicles_box.plot(item, self.vehicles)
             elif isinstance(item, EventRecord):
-                self.log_event(item.t, item.level, item.message)
-                if item.message.startswith("gain schedule "):  # "gain schedule NAME: a -> b (why)"
-                    self.schedule_lines.append(
-                        f"{item.t:6.1f} s {item.message.removeprefix('gain schedule ')}"
-                    )
+                self.feed.event(item)
             elif isinstance(item, RequestResult):
                 self._on_result(item)
         self._show_status()
@@ -180,23 +173,18 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             self.replay_bar.refresh_from_client()
 
     async def _on_snapshot(self, snap: Snapshot) -> None:
-        self._last_snapshot_wall = self.clock()
+        self.status_bar.heard()
         names = [v.name for v in snap.vehicles]
         if names != self.vehicles or not self.columns():
             await self._ensure_columns(names)
-        for view in snap.vehicles:
-            self.column(view.name).show(snap.t, view)
-        log = f"events · log {snap.log_path}" if snap.log_path else "events"
-        if self.event_log.border_title != log:
-            self.event_log.border_title = log
+        self.vehicles_box.show(snap)
+        title = log_title(snap)
+        if self.event_log.border_title != title:
+            self.event_log.border_title = title
         self.snapshot = snap
 
-    def _plot_only(self, snap: Snapshot) -> None:
-        for view in snap.vehicles:
-            if view.name in self.vehicles:
-                self.column(view.name).plots.push(snap.t, view)
-
     def _on_result(self, r: RequestResult) -> None:
+        """A result back to the panel that asked, and into the event log."""
         req = r.request
         if isinstance(req, SetTarget) and req.vehicle in self.vehicles:
             self.column(req.vehicle).entry.result(req, r.ok, r.message)
@@ -204,28 +192,17 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             self.scenario_panel.gains_result(req, r.ok, r.message)
         if isinstance(req, StartScenario) and self.scenario_panel.vehicles:
             self.scenario_panel.scenario_result(req, r.ok, r.message)
-        t = None if self.snapshot is None else self.snapshot.t
-        if r.ok:
-            self.log_event(
-                t, "info", f"ok: {request_text(req)}" + (f" ({r.message})" if r.message else "")
-            )
-        else:
-            self.log_event(t, "warning", f"REFUSED {request_text(req)}: {r.message}")
+        self.feed.result(r, self._runtime_t())
+
+    def _runtime_t(self) -> float | None:
+        return None if self.snapshot is None else self.snapshot.t
 
     def watch_selected(self, selected: str | None) -> None:
-        for col in self.columns():
-            col.set_selected(col.vehicle == selected)
+        self.vehicles_box.mark_selected(selected)
         self._show_status()
 
     def _show_status(self) -> None:
-        now = self.clock()
-        silent = None if self._last_snapshot_wall is None else now - self._last_snapshot_wall
-        t = status_text(
-            self.title, self.snapshot, silent, self.client_error, now - self._started_wall
-        )
-        if t.plain != self._status_plain:  # fixed-size bar: repaint it, never re-layout
-            self._status_plain = t.plain
-            self.status_bar.update(t, layout=False)
+        self.status_bar.show(self.title, self.snapshot, self.client_error)
 
     def log_event(self, t: float | None, level: str, message: str) -> None:
         if self.event_log.is_attached:
@@ -240,17 +217,7 @@ class QuadlinkApp(App[None], inherit_bindings=False):
 
     # ------------------------------------------------------------------ requests up
     def send(self, request: UiRequest) -> None:
-        t = None if self.snapshot is None else self.snapshot.t
-        if self.replay is not None:  # never sent: say so here, whatever path it came by
-            if not isinstance(request, Shutdown):
-                self.log_event(t, "warning", f"REFUSED {request_text(request)}: {REPLAY_REFUSAL}")
-            return
-        try:
-            self.client.send(request)
-        except Exception as e:
-            self.log_event(t, "error", f"could not send {request_text(request)}: {e!r}")
-            return
-        self.log_event(t, "op", request_text(request))
+        self.uplink.send(request)
 
     @on(Request)
     def _request(self, message: Request) -> None:
@@ -296,27 +263,13 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         self.send(VehicleAction("*", "kill"))
 
     def action_vehicle(self, action: str) -> None:
-        if self.selected is None:
-            self.log_event(None, "warning", f"{action}: no vehicle yet")
-            return
-        self.send(VehicleAction(self.selected, action))
+        self.live.vehicle(self.selected, action)
 
     def action_land_all(self) -> None:
         self.send(VehicleAction("*", "land"))
 
     def action_update_setpoints(self) -> None:
-        sent = 0
-        for col in self.columns():
-            staged = col.entry.collect()
-            if isinstance(staged, str):
-                col.entry.refuse(staged)
-                self.log_event(None, "warning", f"{col.vehicle}: set point not sent: {staged}")
-            elif staged is not None:
-                col.entry.sent(staged)
-                self.send(staged)
-                sent += 1
-        if sent == 0 and self.columns():
-            self.log_event(None, "info", "update set points: nothing new staged")
+        self.live.update_setpoints()
 
     def action_next_vehicle(self) -> None:
         if self.vehicles:
@@ -328,20 +281,10 @@ class QuadlinkApp(App[None], inherit_bindings=False):
             self.selected = self.vehicles[index]
 
     def action_nudge(self, axis: str, sign: int) -> None:
-        if self.selected is None:
-            return
-        step = NUDGE_YAW_DEG if axis == "yaw" else NUDGE_M
-        self.column(self.selected).entry.nudge(axis, sign * step)
+        self.live.nudge(self.selected, axis, sign)
 
     def action_edit(self, field: str) -> None:
-        if self.selected is not None:
-            # at once, not `focus()` (deferred): the keys typed right after must find it focused,
-            # its text selected so that they replace it (not only when the Focus event is
-            # handled: not at all when the field had focus already or the focus came back
-            # with the terminal's)
-            inp = self.column(self.selected).entry.field(field)
-            self.screen.set_focus(inp)
-            inp.select_all()
+        self.live.edit(self.selected, field, self.screen)
 
     def action_unfocus(self) -> None:
         self.screen.set_focus(None)
@@ -384,9 +327,7 @@ class QuadlinkApp(App[None], inherit_bindings=False):
         self.exit()
 
     def send_shutdown(self) -> None:
-        if not self.shutdown_sent:
-            self.shutdown_sent = True
-            self.send(Shutdown())
+        self.uplink.shutdown()
 
 
 def run_tui(client: RuntimeClient, title: str = "quadlink", **kw: Any) -> None:
