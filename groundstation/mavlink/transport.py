@@ -20,6 +20,8 @@ import contextlib
 import errno
 import socket
 import time
+from collections.abc import Iterator
+from typing import Any
 
 from groundstation.mavlink.errors import MavlinkError
 from groundstation.mavlink.exposure import BridgeUrl, parse_url
@@ -40,6 +42,23 @@ def _family(host: str) -> socket.AddressFamily:
 def _name(proto: str, addr: tuple[str, int] | tuple[str, int, int, int]) -> str:
     host = addr[0] if ":" not in addr[0] else f"[{addr[0]}]"
     return f"{proto} {host}:{addr[1]}"
+
+
+def _datagrams(sock: socket.socket) -> Iterator[tuple[bytes, Any]]:
+    """The datagrams waiting on a non-blocking socket, at most MAX_READS or MAX_BYTES a call
+    (the bridge's poll stays bounded under a flood)."""
+    total = 0
+    for _ in range(MAX_READS):
+        if total >= MAX_BYTES:
+            return
+        try:
+            data, addr = sock.recvfrom(UDP_MAX)
+        except OSError as e:
+            if e.errno in AGAIN:
+                return
+            raise
+        total += len(data)
+        yield data, addr
 
 
 class _Socket:
@@ -81,17 +100,7 @@ class UdpListen(_Socket):
     def recv(self) -> list[Received]:
         assert self.sock is not None
         out: list[Received] = []
-        total = 0
-        for _ in range(MAX_READS):
-            if total >= MAX_BYTES:
-                break
-            try:
-                data, addr = self.sock.recvfrom(UDP_MAX)
-            except OSError as e:
-                if e.errno in AGAIN:
-                    break
-                raise
-            total += len(data)
+        for data, addr in _datagrams(self.sock):
             name = _name("udp", addr)
             if not self.gated:
                 self.clients[addr[:2]] = time.monotonic()
@@ -130,20 +139,7 @@ class UdpConnect(_Socket):
 
     def recv(self) -> list[Received]:
         assert self.sock is not None
-        out: list[Received] = []
-        total = 0
-        for _ in range(MAX_READS):
-            if total >= MAX_BYTES:
-                break
-            try:
-                data, addr = self.sock.recvfrom(UDP_MAX)
-            except OSError as e:
-                if e.errno in AGAIN:
-                    break
-                raise
-            total += len(data)
-            out.append((data, _name("udp", addr)))
-        return out
+        return [(data, _name("udp", addr)) for data, addr in _datagrams(self.sock)]
 
     def send(self, data: bytes) -> None:
         assert self.sock is not None
