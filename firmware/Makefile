@@ -130,7 +130,7 @@ size: $(ELF)
 	      if (fl>fb || ram>rb) { print "FAIL: firmware over its size budget"; exit 1 } }'
 
 # ---------------------------------------------------------------- simavr cycle budget
-$(AVRDIR)/bench/%.o: bench/%.cpp bench/uart0.h $(CORE_HDR) board/esc.h board/apm26_pins.h | $(AVRDIR)/bench
+$(AVRDIR)/bench/%.o: bench/%.cpp bench/uart0.h bench/cycle_timer.h $(CORE_HDR) board/esc.h board/apm26_pins.h | $(AVRDIR)/bench
 	@$(if $(V),:,echo '  CXX     $@')
 	$(Q)$(CXX) $(CXXFLAGS) -Werror -Icore -c $< -o $@
 
@@ -155,7 +155,7 @@ EEP_PYTHON ?= ../.venv/bin/python
 
 bench-auth: $(BENCH_AUTH_ELF)
 
-$(AVRDIR)/bench/cycles_auth.o: bench/cycles_main.cpp bench/uart0.h $(CORE_HDR) | $(AVRDIR)/bench
+$(AVRDIR)/bench/cycles_auth.o: bench/cycles_main.cpp bench/uart0.h bench/cycle_timer.h $(CORE_HDR) | $(AVRDIR)/bench
 	@$(if $(V),:,echo '  CXX     $@')
 	$(Q)$(CXX) $(CXXFLAGS) -DQL_BENCH_AUTH -Werror -Icore -c $< -o $@
 

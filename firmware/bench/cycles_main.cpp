@@ -17,6 +17,7 @@
 #include <avr/io.h>
 #include <avr/sleep.h>
 
+#include "cycle_timer.h"
 #include "uart0.h"
 #include "../board/esc.h"
 #include <string.h>
@@ -25,19 +26,6 @@
 #include "../core/crc16.h"
 #include "../core/estimator.h"
 #include "../core/ql_params_gen.h"
-
-static volatile uint16_t ovf;
-ISR(TIMER1_OVF_vect) { ovf++; }
-
-static uint32_t cycles(void) {
-    uint8_t sreg = SREG;
-    cli();
-    uint16_t lo = TCNT1;
-    uint16_t hi = ovf;
-    if ((TIFR1 & _BV(TOV1)) && lo < 0x8000u) hi++; /* overflow pending, not yet counted */
-    SREG = sreg;
-    return ((uint32_t)hi << 16) | lo;
-}
 
 static void kvs(const char* k, float x, float scale) { /* signed, x * scale rounded */
     float v = x * scale;
@@ -114,15 +102,8 @@ static void iteration(uint32_t t, const uint8_t* frame, uint8_t len, const int16
 }
 
 int main(void) {
-    UBRR0 = 0;
-    UCSR0B = _BV(TXEN0);
-    TCCR1A = 0;
-    TCCR1B = _BV(CS10); /* clk/1 */
-    TIMSK1 = _BV(TOIE1);
-    sei();
-
-    uint32_t a = cycles(), b = cycles();
-    overhead = b - a;
+    overhead = bench_start();
+    uint32_t a, b;
     a = cycles();
     __builtin_avr_delay_cycles(10000);
     b = cycles();

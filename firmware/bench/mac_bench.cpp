@@ -1,7 +1,7 @@
 /* MAC candidates on the ATmega2560 under simavr (firmware/PROTOCOL.md "Authenticated frames"):
  * cycles of Chaskey-8, Chaskey-12 and SipHash-2-4 over the 16 bytes an authenticated set point
  * covers (id, seq, payload, counter) and the 7 of a command, then ql_auth_check on a whole
- * sealed set-point frame (tag, compare, counter). Timed as bench/cycles_main.cpp does (Timer1
+ * sealed set-point frame (tag, compare, counter). Timed with bench/cycle_timer.h (Timer1
  * at clk/1 extended by its overflow interrupt, bracket cost subtracted; minimum and maximum of
  * 50 runs each on varying data). Results on UART0 as QL_BENCH key=value lines, parsed by
  * benchmarks/auth_cost.py, which also reads the code sizes from the ELF's symbol table.
@@ -10,22 +10,10 @@
 #include <avr/io.h>
 #include <avr/sleep.h>
 
+#include "cycle_timer.h"
 #include "uart0.h"
 #include "../core/auth.h"
 #include "../core/mac.h"
-
-static volatile uint16_t ovf;
-ISR(TIMER1_OVF_vect) { ovf++; }
-
-static uint32_t cycles(void) {
-    uint8_t sreg = SREG;
-    cli();
-    uint16_t lo = TCNT1;
-    uint16_t hi = ovf;
-    if ((TIFR1 & _BV(TOV1)) && lo < 0x8000u) hi++;
-    SREG = sreg;
-    return ((uint32_t)hi << 16) | lo;
-}
 
 static uint32_t overhead;
 static volatile uint8_t sink;
@@ -56,14 +44,8 @@ static void report(const char* name, const MinMax* m) {
 }
 
 int main(void) {
-    UBRR0 = 0;
-    UCSR0B = _BV(TXEN0);
-    TCCR1A = 0;
-    TCCR1B = _BV(CS10);
-    TIMSK1 = _BV(TOIE1);
-    sei();
-    uint32_t a = cycles(), b = cycles();
-    overhead = b - a;
+    overhead = bench_start();
+    uint32_t a, b;
 
     MinMax c8 = {0xFFFFFFFFu, 0}, c12 = c8, c12s = c8, sip = c8, sips = c8, chk = c8, sched = c8;
     uint8_t frame[QL_OVERHEAD + QL_LEN_SETPOINT + QL_AUTH_LEN];
