@@ -45,6 +45,7 @@ from groundstation.mocap.frame import MocapFrame
 SCHEMES = ("vicon", "optitrack", "qualisys", "vrpn", "mock")
 CONNECT_WAIT_S = 5.0  # how long the constructor waits for the tracker before going on
 QUEUE_MAX = 4096  # poses kept for the loop (the oldest are dropped beyond)
+MONOTONIC_STEP_S = 1e-6  # a held frame's time after its body's last [s]
 
 Pose = tuple[float, str, tuple[float, float, float], tuple[float, float, float, float]]
 Quat = tuple[float, float, float, float]  # (w, x, y, z)
@@ -143,6 +144,8 @@ class TrackerSource:
         self.frames = 0  # poses handed out
         self.tracker_frames = 0  # frames the tracker delivered
         self.clock_resets = 0
+        self.held_frames = 0  # frames whose mapped time was held after the body's last
+        self._last_t: dict[str, float] = {}
         self._thread = threading.Thread(target=self._run, name=f"mocap {self.kind}", daemon=True)
         self._thread.start()
         self._connected.wait(connect_wait_s)
@@ -201,7 +204,16 @@ class TrackerSource:
             if clock.observe(now, stamp):
                 self.clock_resets += 1
             position, yaw = to_world(pos, q, self.up)
-            out.append((name, MocapFrame(clock.to_local(stamp), position, yaw)))
+            # a body's times never go back: when the envelope drops (a poll came sooner after
+            # its frame than any before), the frames already handed out were late by the drop,
+            # and the next ones are held just after the last until their own times pass it
+            t = clock.to_local(stamp)
+            last = self._last_t.get(name)
+            if last is not None and t <= last:
+                t = last + MONOTONIC_STEP_S
+                self.held_frames += 1
+            self._last_t[name] = t
+            out.append((name, MocapFrame(t, position, yaw)))
             self.frames += 1
         return out
 

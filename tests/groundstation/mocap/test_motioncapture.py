@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -158,6 +159,50 @@ def test_a_body_that_stops_being_seen_sends_no_frames_and_comes_back() -> None:
         back = wait_frames(src, 10)
         assert "quad2" in {n for n, _ in back}
     finally:
+        src.close()
+
+
+class SteppedTracker(FakeTracker):
+    """A tracker whose frames the test releases one at a time (`go`), on a fake clock."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.seen = {"quad1": True}
+        self.go = threading.Semaphore(0)
+        self.taken = threading.Semaphore(0)
+
+    def waitForNextFrame(self) -> None:
+        self.go.acquire()
+        self.taken.release()
+
+
+def test_frame_times_never_go_back_when_the_poll_delay_shrinks() -> None:
+    """Frames stamped at 0, 10, 20, 30 ms (the tracker thread's clock) and polled 50 ms late,
+    then 1 ms late: the clock envelope drops by 49 ms, which alone would map the third frame
+    to 21 ms, before the second's 60 ms. Times stay increasing, held just after the last."""
+    fake = SteppedTracker()
+    stamps = iter([0.0, 0.010, 0.020, 0.030])
+    src = TrackerSource("vicon://fake", {"quad1": "quad1"}, connect=lambda k, c: fake,
+                        clock=lambda: next(stamps))  # fmt: skip
+    try:
+        out = []
+        for stamp, delay in ((0.0, 0.050), (0.010, 0.050), (0.020, 0.001), (0.030, 0.001)):
+            fake.go.release()
+            assert fake.taken.acquire(timeout=5)
+            deadline = time.monotonic() + 5
+            got: list[tuple[str, Any]] = []
+            while not got and time.monotonic() < deadline:
+                got = src.poll(stamp + delay)
+                time.sleep(0.001)
+            assert len(got) == 1
+            out.append(got[0][1].t)
+        assert all(b > a for a, b in itertools.pairwise(out)), out
+        # the third and fourth (mapped 21 and 31 ms) are held just after the second's 60 ms
+        assert out[:2] == pytest.approx([0.050, 0.060])
+        assert out[2:] == pytest.approx([0.060001, 0.060002], abs=1e-9)
+        assert src.held_frames == 2
+    finally:
+        fake.go.release()
         src.close()
 
 
