@@ -33,6 +33,7 @@ from groundstation.protocol.messages import (
 from groundstation.protocol.parser import ground_decoder
 
 pytestmark = pytest.mark.slow  # the real `firmware-emu serve` subprocess in real time
+CAL_S = 8.0  # the emulator's calibration delay [s]
 
 BIN = Path(sys.executable).parent
 HOVER_US = 1613.0  # HORC250 hover pulse
@@ -96,7 +97,7 @@ def emulator(tmp_path: Path) -> Iterator[tuple[subprocess.Popen[str], Station, P
     mport = _free_udp_port()
     log = tmp_path / "emu.mcap"
     proc = subprocess.Popen(
-        [str(BIN / "firmware-emu"), "serve", "--calibration-s", "4", "--log", str(log),
+        [str(BIN / "firmware-emu"), "serve", "--calibration-s", str(CAL_S), "--log", str(log),
          "--link-dir", str(tmp_path / "links"), "--mocap-port", str(mport)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
@@ -126,15 +127,19 @@ def test_calibration_arming_setpoints_garbage_and_failsafe_over_a_pty(
     sock.bind(("127.0.0.1", mport))
     sock.settimeout(2.0)
     # -- calibrating: LED on, countdown decreasing; arming refused ---------------------
-    st.pump(3.0, until=lambda: len(st.telemetry) >= 4)
-    cal = [m for m in st.telemetry if m.mode is VehicleMode.CALIBRATING]
+    # (the calibration long enough that a loaded machine's slow start still sees it)
+    def calibrating() -> list[Telemetry]:
+        return [m for m in st.telemetry if m.mode is VehicleMode.CALIBRATING]
+
+    st.pump(10.0, until=lambda: len(calibrating()) >= 4)
+    cal = calibrating()
     assert len(cal) >= 3 and all(m.led_on for m in cal)
     rem = [m.calibration_remaining_s for m in cal]
-    assert rem[0] > rem[-1] > 0.0 and rem[0] <= 5.5
+    assert rem[0] > rem[-1] > 0.0 and rem[0] <= CAL_S + 1.5
     ack = st.command(CommandKind.ARM)
     assert not ack.accepted and "calibrat" in ack.reason.lower()
     # -- wait (streaming idle set points) for calibration to finish, then arm ----------
-    st.pump(10.0, st.setpoint, until=lambda: st.telemetry[-1].mode is VehicleMode.DISARMED)
+    st.pump(CAL_S + 10.0, st.setpoint, until=lambda: st.telemetry[-1].mode is VehicleMode.DISARMED)
     assert st.telemetry[-1].mode is VehicleMode.DISARMED and not st.telemetry[-1].led_on
     ack = st.command(CommandKind.ARM)
     assert ack.accepted, ack
