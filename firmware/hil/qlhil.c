@@ -25,6 +25,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <avr_eeprom.h>
 #include <avr_extint.h>
 #include <avr_ioport.h>
 #include <avr_timer.h>
@@ -323,6 +324,30 @@ size_t qlhil_resets(const qlhil_t* h, uint64_t* cyc, int* cause, size_t cap) {
 }
 
 uint8_t qlhil_mpu_reg(const qlhil_t* h, uint8_t reg) { return h->reg[reg & 0x7F]; }
+
+/* The EEPROM's bytes [addr, addr + n), or NULL if the range is not inside it. simavr's EEPROM
+ * peripheral checks the range and, given no buffer, hands out its own memory
+ * (AVR_IOCTL_EEPROM_GET); its return value is no use: 1.6 returns -1 on success too. */
+static uint8_t* eeprom_at(const qlhil_t* h, uint32_t addr, size_t n) {
+    if (!n || addr > 0xFFFF || n > 0xFFFF) return NULL;
+    avr_eeprom_desc_t d = {.ee = NULL, .offset = (uint16_t)addr, .size = (uint32_t)n};
+    avr_ioctl(h->avr, AVR_IOCTL_EEPROM_GET, &d);
+    return d.ee;
+}
+
+int qlhil_eeprom_write(qlhil_t* h, uint32_t addr, const uint8_t* data, size_t n) {
+    uint8_t* ee = eeprom_at(h, addr, n);
+    if (!ee) return -1;
+    memcpy(ee, data, n);
+    return 0;
+}
+
+int qlhil_eeprom_read(const qlhil_t* h, uint32_t addr, uint8_t* buf, size_t n) {
+    const uint8_t* ee = eeprom_at(h, addr, n);
+    if (!ee) return -1;
+    memcpy(buf, ee, n);
+    return 0;
+}
 
 void qlhil_stats(const qlhil_t* h, qlhil_stats_t* out) { *out = h->st; }
 

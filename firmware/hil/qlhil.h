@@ -16,7 +16,7 @@
 #include <stdint.h>
 
 #define QLHIL_API __attribute__((visibility("default")))
-#define QLHIL_ABI_VERSION 1
+#define QLHIL_ABI_VERSION 2
 #define QLHIL_N_ESC 4
 #define QLHIL_N_LED 3
 
@@ -89,6 +89,12 @@ QLHIL_API size_t qlhil_mpu_writes(const qlhil_t* h, size_t start, uint64_t* cyc,
                                   uint8_t* val, size_t cap);
 QLHIL_API size_t qlhil_resets(const qlhil_t* h, uint64_t* cyc, int* cause, size_t cap);
 QLHIL_API uint8_t qlhil_mpu_reg(const qlhil_t* h, uint8_t reg);
+/* The chip's EEPROM, as a programmer leaves it (avrdude -U eeprom:w): n bytes at addr. The
+ * firmware reads it when its code does (the key record at boot), so write before the first
+ * run. 0 if written; -1 if [addr, addr + n) is not inside the MCU's EEPROM (nothing written). */
+QLHIL_API int qlhil_eeprom_write(qlhil_t* h, uint32_t addr, const uint8_t* data, size_t n);
+/* n bytes of the EEPROM at addr into buf: 0, or -1 if out of range (nothing read). */
+QLHIL_API int qlhil_eeprom_read(const qlhil_t* h, uint32_t addr, uint8_t* buf, size_t n);
 QLHIL_API void qlhil_stats(const qlhil_t* h, qlhil_stats_t* out);
 QLHIL_API size_t qlhil_log(const qlhil_t* h, char* buf, size_t cap);
 /* one call per lockstep step: set the sample (NULL: keep), run to `cycle`, read the UART

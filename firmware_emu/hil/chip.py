@@ -138,6 +138,25 @@ class Chip:
         """The MPU-6000 model's register file (as stored; no read side effects)."""
         return int(self._lib.qlhil_mpu_reg(self._handle(), reg))
 
+    # ---- EEPROM
+    def eeprom_write(self, address: int, data: bytes) -> None:
+        """Bytes into the chip's EEPROM at ``address``, as a programmer writes them (avrdude
+        ``-U eeprom:w``); the firmware sees them when it reads (its key record: at boot, so
+        write before the first step). `HilError` if they do not fit the MCU's EEPROM."""
+        h = self._handle()
+        if not data or self._lib.qlhil_eeprom_write(h, address, bytes(data), len(data)):
+            raise HilError(
+                f"EEPROM write of {len(data)} bytes at {address:#x}: outside the "
+                f"{self.board.mcu.name}'s EEPROM"
+            )
+
+    def eeprom_read(self, address: int, n: int) -> bytes:
+        """``n`` bytes of the chip's EEPROM from ``address`` (`HilError` if out of range)."""
+        buf = (ct.c_uint8 * max(n, 1))()
+        if n <= 0 or self._lib.qlhil_eeprom_read(self._handle(), address, buf, n):
+            raise HilError(f"EEPROM read of {n} bytes at {address:#x}: out of range")
+        return bytes(buf[:n])
+
     # ---- UART
     def uart_write(self, data: bytes) -> None:
         """Bytes into the radio UART's RX, one frame time apart at the configured baud rate."""

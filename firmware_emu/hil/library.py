@@ -12,7 +12,7 @@ from firmware_emu.hil.board import BoardMap
 from firmware_emu.hil.build import build_lib
 from firmware_emu.hil.errors import HarnessBuildError
 
-ABI = 1
+ABI = 2
 
 
 class BoardStruct(ct.Structure):
@@ -115,6 +115,8 @@ def load() -> ct.CDLL:
             "qlhil_mpu_writes": (ct.c_size_t, [P, ct.c_size_t, u64p, u8p, u8p, ct.c_size_t]),
             "qlhil_resets": (ct.c_size_t, [P, u64p, ct.POINTER(ct.c_int), ct.c_size_t]),
             "qlhil_mpu_reg": (ct.c_uint8, [P, ct.c_uint8]),
+            "qlhil_eeprom_write": (ct.c_int, [P, ct.c_uint32, ct.c_char_p, ct.c_size_t]),
+            "qlhil_eeprom_read": (ct.c_int, [P, ct.c_uint32, u8p, ct.c_size_t]),
             "qlhil_stats": (None, [P, ct.POINTER(StatsStruct)]),
             "qlhil_log": (ct.c_size_t, [P, ct.c_char_p, ct.c_size_t]),
             "qlhil_step": (ct.c_size_t, [P, ct.c_uint64, dp, u8p, ct.c_size_t, dp]),

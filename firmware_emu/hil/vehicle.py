@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Protocol
 
@@ -57,6 +57,7 @@ class ChipLike(Protocol):
     def set_mpu_sample_si(
         self, accel_mps2: Sequence[float], gyro_rad_s: Sequence[float], temp_c: float
     ) -> None: ...
+    def eeprom_write(self, address: int, data: bytes) -> None: ...
     def uart_write(self, data: bytes) -> None: ...
     def uart_read(self) -> bytes: ...
     def pulses_us(self) -> tuple[float, float, float, float]: ...
@@ -287,12 +288,19 @@ def chip_onboard(
     *,
     threaded: bool = False,
     calibration_delay_s: float = DEFAULT_CALIBRATION_S,
+    eeprom: Mapping[str, bytes] | None = None,
 ) -> ChipFactory:
-    """A `World.add_vehicle(onboard=...)` factory: each vehicle its own chip running ``elf``."""
+    """A `World.add_vehicle(onboard=...)` factory: each vehicle its own chip running ``elf``.
+    ``eeprom``: per vehicle, the bytes its EEPROM holds from address 0 before it boots (its
+    radio key record, `groundstation.keys.eeprom_image`), as a programmer would leave them."""
+    images = dict(eeprom or {})
 
     def make(name: str, imu: Imu, params: AutopilotParams, t_boot: float) -> ChipAutopilot:
+        chip = open_chip(elf)
+        if name in images:
+            chip.eeprom_write(0, images[name])
         return ChipAutopilot(
-            open_chip(elf),
+            chip,
             MpuModel(imu),
             t_boot,
             name=name,

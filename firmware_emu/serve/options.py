@@ -8,11 +8,15 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from firmware_emu.faults.errors import FaultSpecError
 from firmware_emu.faults.parse import parse_faults
 from firmware_emu.faults.spec import FaultPlan
 from firmware_emu.link.model import PRESETS
+
+if TYPE_CHECKING:
+    from groundstation.keys import KeyFile
 
 DEFAULT_MOCAP_PORT = 14560
 DEFAULT_LINK_DIR = Path("/tmp/quadlink-emu")
@@ -138,23 +142,40 @@ def check_options(opts: ServeOptions) -> str:
 
 
 def radio_keys(opts: ServeOptions) -> dict[str, bytes]:
-    """Per vehicle given a ``--radio-key NAME=KEYFILE``: its radio key (the key file's subkey
-    for that vehicle, `groundstation.protocol.auth.radio_key`). ValueError says what is wrong
-    (unknown vehicle, twice, v1, under --firmware, or the key file's own refusal)."""
+    """Per vehicle given a ``--radio-key NAME=KEYFILE``, for the firmware twin: its radio key
+    (the key file's subkey for that vehicle, `groundstation.protocol.auth.radio_key`), its
+    counter floor 0 as after provisioning. Under ``--firmware`` none: the ELF reads its key
+    from EEPROM (`radio_eeproms`). ValueError says what is wrong (unknown vehicle, twice, v1,
+    or the key file's own refusal)."""
+    from groundstation.protocol.auth import radio_key
+
+    keys = _key_files(opts)
+    if opts.firmware is not None:
+        return {}
+    return {name: radio_key(k.secret, name) for name, k in keys.items()}
+
+
+def radio_eeproms(opts: ServeOptions, now_unix_s: float) -> dict[str, bytes]:
+    """Under ``--firmware``, per vehicle given a ``--radio-key``: what its chip's EEPROM holds
+    when it boots, as ``groundstation keys provision`` and avrdude would leave it (the key
+    record, its counter floor from the key's age at ``now_unix_s``: below any counter the
+    ground station, started after, will seal with). ValueError as `radio_keys`."""
+    from groundstation.keys.provision import eeprom_image
+
+    keys = _key_files(opts)
+    if opts.firmware is None:
+        return {}
+    return {name: eeprom_image(k, name, now_unix_s)[0] for name, k in keys.items()}
+
+
+def _key_files(opts: ServeOptions) -> dict[str, KeyFile]:
     if not opts.radio_keys:
         return {}
     from groundstation.keys import KeyFileError, vehicle_keys
-    from groundstation.protocol.auth import radio_key
 
     if opts.protocol != "v2":
         raise ValueError("--radio-key needs --protocol v2 (authenticated v2 frames)")
-    if opts.firmware is not None:
-        raise ValueError(
-            "--radio-key with --firmware: the ELF reads its key from EEPROM "
-            "(make -C firmware eeprom); not supported by serve yet"
-        )
     try:
-        keys = vehicle_keys(opts.radio_keys, vehicle_names(opts))
+        return vehicle_keys(opts.radio_keys, vehicle_names(opts))
     except KeyFileError as e:
         raise ValueError(str(e)) from None
-    return {name: radio_key(k.secret, name) for name, k in keys.items()}

@@ -46,6 +46,7 @@ from firmware_emu.serve.options import (
     ServeOptions,
     check_options,
     fault_plan,
+    radio_eeproms,
     radio_keys,
     restart_argv,
     vehicle_names,
@@ -101,7 +102,9 @@ def serve(opts: ServeOptions) -> int:
         except HilError as e:
             print(f"firmware-emu: {e}", file=sys.stderr)
             return 2
-        onboard = chip_onboard(opts.firmware, threaded=True)
+        # a keyed vehicle's chip boots with its key record in EEPROM, as provisioned
+        eeprom = radio_eeproms(opts, time.time())  # checked by check_options
+        onboard = chip_onboard(opts.firmware, threaded=True, eeprom=eeprom)
     rng = np.random.default_rng(opts.seed)
     spec = get_scenario(opts.scenario) if opts.scenario else None
     faults = ServeFaults(fault_plan(opts), vehicle_names(opts), opts.duration_s)

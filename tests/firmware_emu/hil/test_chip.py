@@ -246,3 +246,36 @@ def test_a_missing_esc_output_in_the_firmware_is_noticed_by_the_board(tmp_path: 
     n = chip.pulse_counts()
     assert n[0] == 0 and math.isnan(chip.pulses_us()[0])  # OUT1 never driven
     assert all(480 <= c <= 500 for c in n[1:])  # ~490 Hz for 1 s on OUT2..OUT4
+
+
+def test_a_key_written_to_the_eeprom_as_a_programmer_would_turns_authentication_on() -> None:
+    """`Chip.eeprom_write` (what `avrdude -U eeprom:w` does to a board) before boot: the ELF
+    reads the record at `setup()` and takes sealed frames only; a fresh chip's EEPROM is
+    erased (0xFF) and a write outside the ATmega2560's 4 KiB is refused."""
+    from groundstation.protocol import auth, v2
+    from groundstation.protocol.messages import Command, CommandAck, CommandKind
+
+    key = bytes(range(16))
+    with Chip(short_calibration_elf()) as chip:
+        assert chip.eeprom_read(0, 26) == b"\xff" * 26  # erased, as shipped
+        with pytest.raises(HilError, match="outside"):
+            chip.eeprom_write(4090, bytes(26))
+        chip.eeprom_write(0, auth.eeprom_record(key, 100))
+        assert chip.eeprom_read(0, 26) == auth.eeprom_record(key, 100)
+        fly(chip, 3.6)  # calibrated (2 s delay + 1 s window)
+        arm = Command(CommandKind.ARM, 1)
+        chip.uart_write(v2.encode(arm))  # unsealed: refused without an ack
+        msgs = fly(chip, 0.4)
+        assert not [m for m in msgs if isinstance(m, CommandAck)]
+        assert not [m for m in msgs if isinstance(m, Telemetry)][-1].armed
+        chip.uart_write(auth.AuthEncoder(key, 101).encode(arm))
+        msgs = fly(chip, 0.4)
+        acks = [m for m in msgs if isinstance(m, CommandAck)]
+        assert len(acks) == 1 and acks[0].accepted
+        assert [m for m in msgs if isinstance(m, Telemetry)][-1].armed
+    with Chip(short_calibration_elf()) as plain:  # no record: sealed frames refused,
+        fly(plain, 3.6)  # unsealed ones taken as before
+        plain.uart_write(auth.AuthEncoder(key, 101).encode(arm))
+        assert not [m for m in fly(plain, 0.4) if isinstance(m, Telemetry)][-1].armed
+        plain.uart_write(v2.encode(arm))
+        assert [m for m in fly(plain, 0.4) if isinstance(m, Telemetry)][-1].armed
