@@ -257,19 +257,16 @@ def logged_faults(paths: list[Path]) -> dict[str, list[str]]:
     written by `firmware-emu serve --fault`), for the replay's link panels."""
     import json
 
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
+    from groundstation.mcaplog import read_metadata
 
     out: dict[str, list[str]] = {}
     for path in paths:
         try:
-            with open(path, "rb") as f:
-                for rec in make_reader(f).iter_metadata():
-                    lines = rec.metadata.get("fault_lines") if rec.name == "quadlink" else None
-                    for name, ds in json.loads(lines or "{}").items():
-                        out.setdefault(name, []).extend(d for d in ds if d not in out[name])
-        except (McapError, OSError, ValueError, EOFError, AssertionError):
-            continue  # no summary to find metadata in: show no faults rather than fail
+            lines = read_metadata(path).get("fault_lines")
+            for name, ds in json.loads(lines or "{}").items():
+                out.setdefault(name, []).extend(d for d in ds if d not in out[name])
+        except (OSError, ValueError):
+            continue  # unreadable, or not JSON: show no faults rather than fail
     return out
     return 0
 

@@ -15,11 +15,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
-from mcap.records import Metadata
-from mcap.stream_reader import StreamReader
-
 CLOCK_METADATA = "clock"
 
 
@@ -71,23 +66,12 @@ class ClockOrigin:
 
 
 def read_clock(path: str | Path) -> ClockOrigin | None:
-    """The log's clock origin, or None (a lockstep log, an older log, or none written)."""
-    with open(path, "rb") as f:
-        try:  # the summary's metadata index: no chunk is read
-            for rec in make_reader(f).iter_metadata():
-                if rec.name == CLOCK_METADATA:
-                    return ClockOrigin.parse(dict(rec.metadata))
-            return None
-        except (McapError, OSError, ValueError, EOFError, AssertionError):
-            pass  # no summary (a crashed writer): scan the records, chunks left compressed
-        f.seek(0)
-        try:
-            for r in StreamReader(f, emit_chunks=True).records:
-                if isinstance(r, Metadata) and r.name == CLOCK_METADATA:
-                    return ClockOrigin.parse(dict(r.metadata))
-        except (McapError, OSError, ValueError, EOFError, AssertionError):
-            pass  # a truncated tail: what was read is all there is
-    return None
+    """The log's clock origin, or None (a lockstep log, an older log, or none written). Read
+    from the records outside chunks (`reader.read_metadata`): a crashed log's too."""
+    from groundstation.mcaplog.reader import read_metadata  # reader imports this module
+
+    meta = read_metadata(path, CLOCK_METADATA)
+    return ClockOrigin.parse(meta) if meta else None
 
 
 def clock_shifts(paths: list[str | Path] | list[Path]) -> list[int]:

@@ -31,7 +31,7 @@ from mcap.writer import CompressionType, Writer
 
 from groundstation.mcaplog import fastjson
 from groundstation.mcaplog.errors import McapLogError, NotMcapError
-from groundstation.mcaplog.reader import _TRUNCATION_ERRORS
+from groundstation.mcaplog.scan import TRUNCATION_ERRORS
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -115,7 +115,7 @@ def _salvaged(path: Path, state: dict[str, Any]) -> Iterator[Any]:
                 record = next(it)
             except StopIteration:
                 return
-            except _TRUNCATION_ERRORS as exc:
+            except TRUNCATION_ERRORS as exc:
                 state["tail_error"] = f"{exc!r} at about byte {f.tell()}"
                 return
             yield record
