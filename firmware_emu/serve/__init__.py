@@ -3,13 +3,13 @@ capture over UDP, and its log.
 """
 
 from firmware_emu.serve.log import FLUSH_DEFER_MAX_S, FLUSH_SLACK_S, ServeLog
+from firmware_emu.serve.loopstats import LoopStats, loop_report
 from firmware_emu.serve.options import (
     DEFAULT_LINK_DIR,
     DEFAULT_MOCAP_PORT,
     ServeOptions,
     check_options,
 )
-from firmware_emu.serve.ports import loop_report
 from firmware_emu.serve.server import serve
 
 __all__ = [
@@ -17,6 +17,7 @@ __all__ = [
     "DEFAULT_MOCAP_PORT",
     "FLUSH_DEFER_MAX_S",
     "FLUSH_SLACK_S",
+    "LoopStats",
     "ServeLog",
     "ServeOptions",
     "check_options",

@@ -1,7 +1,7 @@
 """The operating-system side of `firmware-emu serve`: its serial ports (ptys or devices) and the
-loop's timing report (its scheduling class: `groundstation.runtime.loop.apply_scheduling`, at
-`EMULATOR_RT_PRIORITY`). Split out of serve.py; the loop
-itself stays there.
+stop flag its signals set (its scheduling class: `groundstation.runtime.loop.apply_scheduling`,
+at `EMULATOR_RT_PRIORITY`; the loop's timing record: loopstats.py). The loop itself is in
+server.py.
 """
 
 from __future__ import annotations
@@ -11,8 +11,6 @@ import os
 import tty
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 
 class Port:
@@ -84,40 +82,3 @@ class StopFlag:
 
     def __call__(self, signum: int, frame: object) -> None:
         self.flag = True
-
-
-LATE_S = 0.001  # a period off by more than this is a late tick in the report
-
-
-def loop_report(
-    periods: list[float],
-    busy: list[float],
-    dt: float,
-    resyncs: int,
-    cpu: list[float] | None = None,
-) -> str:
-    """The loop's period error (p50, p99, max) and why its late ticks were late.
-
-    Tick i runs from ``periods[i - 1]`` to ``periods[i]`` (monotonic [s]) and works
-    ``busy[i]`` of that before it sleeps (``busy[0]``: the first tick, before ``periods[0]``);
-    ``cpu[i]`` is the thread CPU time it used. A period longer than dt + `LATE_S` is "work
-    over budget" when the tick's work alone overran dt, otherwise "woke late": the tick's work
-    fitted, and the sleep ended late (the scheduler ran something else, or another thread held
-    the GIL).
-    """
-    per = np.diff(np.asarray(periods))
-    err = np.abs(per - dt) * 1e3
-    work = np.asarray(busy[1 : len(per) + 1])
-    late = per > dt + LATE_S
-    over = late & (work > dt - 1e-4)
-    msg = (
-        f"loop period error p50 {np.percentile(err, 50):.3f} ms, "
-        f"p99 {np.percentile(err, 99):.3f} ms, max {err.max():.3f} ms over {len(err)} ticks, "
-        f"{resyncs} resyncs; {int(late.sum())} late > {LATE_S * 1e3:g} ms "
-        f"({int(over.sum())} work over budget, {int((late & ~over).sum())} woke late); "
-        f"tick work p99 {np.percentile(np.asarray(busy) * 1e3, 99):.3f} ms"
-    )
-    if cpu:
-        c = np.asarray(cpu) * 1e3
-        msg += f", tick CPU p99 {np.percentile(c, 99):.3f} max {c.max():.3f} ms"
-    return msg

@@ -42,6 +42,7 @@ from firmware_emu.physics.vehicles import HORC250, VehicleParams
 from firmware_emu.scenarios import get_scenario
 from firmware_emu.serve.faulting import ServeFaults
 from firmware_emu.serve.log import ServeLog
+from firmware_emu.serve.loopstats import LoopStats
 from firmware_emu.serve.options import (
     ServeOptions,
     check_options,
@@ -52,7 +53,7 @@ from firmware_emu.serve.options import (
     vehicle_names,
 )
 from firmware_emu.serve.options import log_path as serve_log_path
-from firmware_emu.serve.ports import Port, StopFlag, loop_report
+from firmware_emu.serve.ports import Port, StopFlag
 from firmware_emu.sim.coupling import world_coupling
 from firmware_emu.sim.onboard import Onboard, OnboardFactory, VehicleComms
 from firmware_emu.sim.world import World, WorldConfig
@@ -185,9 +186,7 @@ def serve(opts: ServeOptions) -> int:
     stop = StopFlag()
     old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     dt = world.config.ll_dt
-    periods: list[float] = []
-    busy: list[float] = []  # [s] per tick: its work (and flush), start to sleep
-    cpu: list[float] = []  # [s] per tick: the loop thread's CPU time in it
+    stats = LoopStats(dt)  # per tick: its work (and flush), start to sleep, and its CPU
     overruns = 0
     t_wall0 = time.monotonic()
     log.writer.clock_origin(t_wall0)  # world time 0 (the ground station's log has its own)
@@ -250,8 +249,7 @@ def serve(opts: ServeOptions) -> int:
             now = time.monotonic()
             if log.tick_done(now, due - now):  # the ~1 s chunk flush, in this tick's slack
                 now = time.monotonic()
-            busy.append(now - tick_start)
-            cpu.append(time.thread_time() - cpu_start)
+            busy_s, cpu_s = now - tick_start, time.thread_time() - cpu_start
             if now < due:
                 time.sleep(due - now)
             elif now - due > 0.25:  # far behind (a stall): resynchronise, do not burst
@@ -261,15 +259,15 @@ def serve(opts: ServeOptions) -> int:
                 log.event(world.t, f"stall: world time resynchronised {now - due:.3f} s late")
             tick_start = time.monotonic()
             cpu_start = time.thread_time()
-            periods.append(tick_start)
+            stats.tick(busy_s, cpu_s, tick_start)
     finally:
         for s, h in old.items():
             signal.signal(s, h)
         for p in ports.values():
             p.close()
         sock.close()
-        if len(periods) > 2:
-            msg = loop_report(periods, busy, dt, overruns, cpu)
+        if stats.periods > 1:
+            msg = stats.report(overruns)
             log.event(world.t, msg)
             print(msg, flush=True)
         log.close()

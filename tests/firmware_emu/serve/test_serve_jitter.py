@@ -6,10 +6,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from mcap.reader import make_reader
 
 from firmware_emu.serve.log import FLUSH_DEFER_MAX_S, FLUSH_SLACK_S, ServeLog
-from firmware_emu.serve.ports import loop_report
+from firmware_emu.serve.loopstats import LoopStats, loop_report
 from groundstation.mcaplog.bgfile import BackgroundFile
 from groundstation.mcaplog.reader import read_messages
 
@@ -96,3 +97,21 @@ def test_loop_report_tells_work_overruns_from_late_wakeups() -> None:
     msg = loop_report(starts, busy, DT, 0)
     assert "2 late > 1 ms (1 work over budget, 1 woke late)" in msg
     assert "max 3.000 ms" in msg and "0 resyncs" in msg
+
+
+def test_loop_stats_count_every_tick_in_memory_that_does_not_grow() -> None:
+    """An hour-long serve must not grow with its ticks: counts and the max cover every tick,
+    percentiles the newest `window`; the ring buffers stay their size."""
+    s = LoopStats(DT, window=1000)
+    t = 0.0
+    for i in range(5000):
+        late = i == 10  # one 4 ms late tick, long before the newest 1000
+        t += DT + (0.004 if late else 0.0)
+        s.tick(0.001, 0.0005, t)
+    assert s.periods == 4999 and s.late == 1 and s.over_budget == 0
+    assert s.err_max_s == pytest.approx(0.004)
+    assert len(s._err.values()) == 1000 and s._err._a.nbytes == 8000
+    msg = s.report(0)
+    assert "max 4.000 ms over 4999 ticks (p50/p99: newest 1000)" in msg
+    assert "1 late > 1 ms (0 work over budget, 1 woke late)" in msg
+    assert "p99 0.000 ms" in msg  # the newest 1000 were all on time
