@@ -1,9 +1,10 @@
 """The serve loop's timing record and its report, in memory that does not grow with the run.
 
 Every tick is counted (late ticks, work over budget, the largest period error); the percentiles
-come from the newest `WINDOW_TICKS` ticks, kept in fixed numpy ring buffers. (Until this module,
-serve kept three Python lists of floats, one entry each a tick: ~19 KB/s, ~69 MB an hour of the
-emulator's resident memory, the larger part of the growth the soak benchmark measured.)
+come from the newest `WINDOW_TICKS` ticks, kept in fixed numpy rings
+(`groundstation.runtime.stats.Ring`). Until this module, serve kept three Python lists of
+floats, an entry each a tick: 629 allocated blocks a second, ~72 MB an hour of the emulator's
+memory, the larger part of the growth the soak benchmark measured.
 """
 
 from __future__ import annotations
@@ -12,25 +13,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from groundstation.runtime.stats import Ring
+
 LATE_S = 0.001  # a period off by more than this is a late tick in the report
 WINDOW_TICKS = 200 * 600  # percentiles over the newest 10 minutes at 200 Hz (2.9 MB)
-
-
-class _Ring:
-    """The newest `n` floats."""
-
-    def __init__(self, n: int) -> None:
-        self._a = np.empty(n)
-        self._i = 0
-        self.count = 0
-
-    def add(self, x: float) -> None:
-        self._a[self._i] = x
-        self._i = (self._i + 1) % len(self._a)
-        self.count += 1
-
-    def values(self) -> np.ndarray:
-        return self._a[: min(self.count, len(self._a))]
 
 
 class LoopStats:
@@ -48,9 +34,9 @@ class LoopStats:
         self.late = 0
         self.over_budget = 0
         self.err_max_s = 0.0
-        self._err = _Ring(window)  # |period - dt| [s]
-        self._busy = _Ring(window)  # [s]
-        self._cpu = _Ring(window)  # [s]
+        self._err = Ring(window)  # |period - dt| [s]
+        self._busy = Ring(window)  # [s]
+        self._cpu = Ring(window)  # [s]
         self._start: float | None = None
 
     def tick(self, busy_s: float, cpu_s: float | None, next_start: float) -> None:
@@ -74,7 +60,7 @@ class LoopStats:
     def report(self, resyncs: int) -> str:
         """The period error (p50, p99, max) and why the late ticks were late."""
         err = self._err.values() * 1e3
-        newest = "" if self.periods <= len(self._err._a) else f" (p50/p99: newest {len(err)})"
+        newest = "" if self.periods <= self._err.capacity else f" (p50/p99: newest {len(err)})"
         msg = (
             f"loop period error p50 {np.percentile(err, 50):.3f} ms, "
             f"p99 {np.percentile(err, 99):.3f} ms, max {self.err_max_s * 1e3:.3f} ms over "

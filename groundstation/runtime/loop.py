@@ -27,7 +27,7 @@ import time
 from collections import Counter, deque
 from typing import Any
 
-import numpy as np
+from groundstation.runtime.stats import Ring
 
 CAUSES = ("work", "gc", "wakeup", "input", "spin")
 
@@ -57,12 +57,6 @@ def apply_scheduling(policy: str, priority: int = RT_PRIORITY) -> str:
     return "normal"
 
 
-def _pct(samples: deque[float], q: float) -> float | None:
-    if not samples:
-        return None
-    return float(np.percentile(np.fromiter(samples, dtype=float), q))
-
-
 class LoopTrace:
     """Per-tick bookkeeping of a paced loop: call `waiting`, `waited`, `spinning`, `tick`,
     `done` in that order each period (the middle three as often as they happen)."""
@@ -72,11 +66,12 @@ class LoopTrace:
         self.ticks = 0
         self.late = 0
         self.causes: Counter[str] = Counter()
-        self.wake_late: deque[float] = deque(maxlen=window)  # timed-out waits: returned − asked
-        self.work: deque[float] = deque(maxlen=window)  # tick start → tick done
-        self.input_s: deque[float] = deque(maxlen=window)  # wait returned → its input handled
+        # the newest `window` samples each (fixed memory: a run of hours must not grow)
+        self.wake_late = Ring(window)  # timed-out waits: returned − asked
+        self.work = Ring(window)  # tick start → tick done
+        self.input_s = Ring(window)  # wait returned → its input handled
         self.recent_input: deque[float] = deque(maxlen=64)
-        self.gc_s: deque[float] = deque(maxlen=window)  # each collection's duration
+        self.gc_s = Ring(window)  # each collection's duration
         self.gc_by_gen: Counter[int] = Counter()
         self._gc_t0: float | None = None
         self._gc_since = 0.0  # collection time since the last tick
@@ -109,7 +104,7 @@ class LoopTrace:
         elif self._gc_t0 is not None:
             d = now - self._gc_t0
             self._gc_t0 = None
-            self.gc_s.append(d)
+            self.gc_s.add(d)
             self._gc_since += d
             self.gc_by_gen[int(info.get("generation", -1))] += 1
 
@@ -125,13 +120,13 @@ class LoopTrace:
         overslept = returned - called - timeout
         self._last_overslept = 0.0 if ready else overslept
         if not ready and timeout > 0.0:
-            self.wake_late.append(overslept)
+            self.wake_late.add(overslept)
 
     def handled_input(self, now: float) -> None:
         self._input_end = now
         if self._last_return is not None:
             d = now - self._last_return
-            self.input_s.append(d)
+            self.input_s.add(d)
             self.recent_input.append(d)
 
     def input_guard(self, floor_s: float, cap_s: float) -> float:
@@ -173,7 +168,7 @@ class LoopTrace:
     def done(self, now: float) -> None:
         """The tick's work is done."""
         if self._tick_t is not None:
-            self.work.append(now - self._tick_t)
+            self.work.add(now - self._tick_t)
         self._reset_period()
 
     # ------------------------------------------------------------- results
@@ -190,14 +185,14 @@ class LoopTrace:
             "late_share": self.late / self.ticks if self.ticks else 0.0,
             "late_why": self.late_why(),
             "late_causes": dict(self.causes),
-            "wake_late_p50_s": _pct(self.wake_late, 50),
-            "wake_late_p99_s": _pct(self.wake_late, 99),
-            "wake_late_max_s": max(self.wake_late, default=None),
-            "work_p50_s": _pct(self.work, 50),
-            "work_p99_s": _pct(self.work, 99),
-            "work_max_s": max(self.work, default=None),
-            "input_p99_s": _pct(self.input_s, 99),
-            "input_max_s": max(self.input_s, default=None),
+            "wake_late_p50_s": self.wake_late.percentile(50),
+            "wake_late_p99_s": self.wake_late.percentile(99),
+            "wake_late_max_s": self.wake_late.max(),
+            "work_p50_s": self.work.percentile(50),
+            "work_p99_s": self.work.percentile(99),
+            "work_max_s": self.work.max(),
+            "input_p99_s": self.input_s.percentile(99),
+            "input_max_s": self.input_s.max(),
             "gc_collections": dict(self.gc_by_gen),
-            "gc_max_s": max(self.gc_s, default=None),
+            "gc_max_s": self.gc_s.max(),
         }

@@ -1,5 +1,6 @@
 """Measurements the runtime keeps, pure (time is an argument): loop period error, rates,
-remote-clock mapping and set point → applied latency from sequence numbers echoed in telemetry.
+remote-clock mapping and set point → applied latency from sequence numbers echoed in telemetry,
+and `Ring`, the fixed window the loops' timing samples are kept in.
 
 Latency. The vehicle reports, in each telemetry frame sent at its time τ, the seq of the last
 set point it applied and when (`last_seq`, `last_seq_t`, vehicle clock). With the vehicle clock
@@ -24,6 +25,41 @@ from dataclasses import dataclass
 import numpy as np
 
 from groundstation.mocap.clock import ClockMapper
+
+
+class Ring:
+    """The newest `n` floats in a fixed numpy buffer. A long run's timing windows do not grow
+    with it: a deque of Python floats costs ~32 B and one allocation a sample, this 8 B and
+    none (pages are touched as they fill). Order is not kept (percentiles and max need none)."""
+
+    def __init__(self, n: int) -> None:
+        if n < 1:
+            raise ValueError("a ring holds at least one sample")
+        self._a = np.empty(n)
+        self._i = 0
+        self.count = 0  # samples ever added
+
+    def add(self, x: float) -> None:
+        self._a[self._i] = x
+        self._i = (self._i + 1) % len(self._a)
+        self.count += 1
+
+    def __len__(self) -> int:
+        return min(self.count, len(self._a))
+
+    @property
+    def capacity(self) -> int:
+        return len(self._a)
+
+    def values(self) -> np.ndarray:
+        """The samples held (the newest `capacity`), a view."""
+        return self._a[: len(self)]
+
+    def percentile(self, q: float) -> float | None:
+        return float(np.percentile(self.values(), q)) if len(self) else None
+
+    def max(self) -> float | None:
+        return float(self.values().max()) if len(self) else None
 
 
 class PeriodStats:

@@ -110,7 +110,7 @@ def test_loop_stats_count_every_tick_in_memory_that_does_not_grow() -> None:
         s.tick(0.001, 0.0005, t)
     assert s.periods == 4999 and s.late == 1 and s.over_budget == 0
     assert s.err_max_s == pytest.approx(0.004)
-    assert len(s._err.values()) == 1000 and s._err._a.nbytes == 8000
+    assert len(s._err) == 1000 and s._err.capacity == 1000 and s._err.count == 4999
     msg = s.report(0)
     assert "max 4.000 ms over 4999 ticks (p50/p99: newest 1000)" in msg
     assert "1 late > 1 ms (0 work over budget, 1 woke late)" in msg

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from groundstation.mocap.clock import ClockMapper
-from groundstation.runtime.stats import LatencyTracker, PeriodStats, RateMeter, downlink_floor_s
+from groundstation.runtime.stats import (
+    LatencyTracker,
+    PeriodStats,
+    RateMeter,
+    Ring,
+    downlink_floor_s,
+)
 
 
 def test_period_percentiles_match_numpy_within_a_bin() -> None:
@@ -96,3 +102,19 @@ def test_downlink_floor_model() -> None:
     # 46-byte telemetry at 19200 baud: 24 ms per pass; the XBee stores and forwards
     assert downlink_floor_s(46, 19200, "wire") == pytest.approx(46 * 10 / 19200)
     assert downlink_floor_s(46, 19200, "xbee") == pytest.approx((2 * 46 + 3) * 10 / 19200)
+
+
+def test_a_ring_keeps_the_newest_samples_in_fixed_memory() -> None:
+    r = Ring(4)
+    assert len(r) == 0 and r.max() is None and r.percentile(99) is None
+    for x in (9.0, 1.0, 2.0, 3.0, 4.0, 5.0):  # 9 and 1 pushed out by the newest four
+        r.add(x)
+    assert len(r) == 4 and r.count == 6 and r.capacity == 4
+    assert sorted(r.values()) == [2.0, 3.0, 4.0, 5.0]
+    assert r.max() == 5.0 and r.percentile(50) == 3.5
+    buf = r.values().base
+    for x in range(1000):
+        r.add(float(x))
+    assert r.values().base is buf and r.max() == 999.0  # the same buffer, never grown
+    with pytest.raises(ValueError):
+        Ring(0)
