@@ -126,6 +126,7 @@ def test_calibration_arming_setpoints_garbage_and_failsafe_over_a_pty(
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(("127.0.0.1", mport))
     sock.settimeout(2.0)
+
     # -- calibrating: LED on, countdown decreasing; arming refused ---------------------
     # (the calibration long enough that a loaded machine's slow start still sees it)
     def calibrating() -> list[Telemetry]:
