@@ -27,7 +27,9 @@ SERVE_SCENARIO_NAMES: tuple[str, ...] = tuple(n for n in SCENARIO_NAMES if n != 
 FAULT_HELP = (
     "a fault, repeatable: KIND[=VALUE][@WHEN][:VEHICLE] (VEHICLE default all). loss=5%%, "
     "ber=1e-4, latency=20ms±5ms (replace the link preset's), outage@30s+3s (no link from 30 s "
-    "for 3 s), outage@~60s+2s (at random, mean interval and duration), mocap-dropout@40s+2s:quad2, "
+    "for 3 s), outage@~60s+2s (at random, mean interval and duration; on all vehicles at the "
+    "same instants, as a shared ground radio; one per :VEHICLE for independent radios), "
+    "mocap-dropout@40s+2s:quad2, "
     "restart@60s (serve only). Times: s of the run, or ms/min. Seeded by --seed; recorded in the "
     "log's metadata"
 )

@@ -9,7 +9,9 @@ A `FaultPlan` holds `Fault`s, each of one `kind` on one vehicle (`target`) or al
 - ``outage`` (no link either way) and ``mocap-dropout`` (the vehicle's body not seen by motion
   capture) happen in a `Window` (from `start_s`, for `duration_s`) or at random
   (`RandomWindows`: a mean interval between starts and a mean duration, both exponential,
-  drawn from the run's seed by `windows`);
+  drawn from the run's seed and the fault's place in the plan by `windows`: a random fault on
+  all vehicles cuts them at the same instants, as a ground radio they share would; one fault
+  per vehicle gives each radio its own, independent windows);
 - ``restart`` (the emulator process restarts at `Window.start_s`; the emulator's only).
 """
 

@@ -170,3 +170,14 @@ def test_loss_and_outage_measured_on_the_link_model() -> None:
     assert abs(lost / n - p) < 4.5 * math.sqrt(p * (1 - p) / n), (lost, n)
     mean = st.latency_mean_s
     assert 0.015 + 16 * 10 / 19200 < mean < 0.025 + 2 * 16 * 10 / 19200 + 0.003, mean
+
+
+def test_random_outages_on_all_vehicles_are_shared_and_per_vehicle_ones_independent() -> None:
+    """`outage@~…` on all vehicles: the same instants on each (a ground radio they share);
+    one per vehicle: each radio its own windows, from the same seed."""
+    shared = parse_faults(["outage@~20s+1s"], VEHICLES, seed=4)
+    a, b = (shared.windows("outage", v, 600.0) for v in ("quad1", "quad2"))
+    assert len(a) > 10 and a == b
+    own = parse_faults(["outage@~20s+1s:quad1", "outage@~20s+1s:quad2"], VEHICLES, seed=4)
+    c, d = (own.windows("outage", v, 600.0) for v in ("quad1", "quad2"))
+    assert len(c) > 10 and len(d) > 10 and not set(c) & set(d)
