@@ -52,8 +52,10 @@ class _HeartbeatTap:
         self.flush_next = False
 
     def feed(self, data: bytes) -> Sequence[object]:
-        out = []
         msgs = list(self.inner.feed(data))
+        if not msgs and not self.flush_next:  # most ticks: part of a frame, or nothing
+            return msgs
+        out = []
         if self.flush_next:
             self.flush_next = False
             msgs += self.inner.flush()
@@ -91,6 +93,7 @@ class Firmware:
         self._hb_seq = 0
         self._last_rx: float | None = None
         self._idle_s = self.config.idle_chars * 10.0 / self.config.baud
+        self._v2 = self.config.protocol == "v2"
 
     @property
     def counters(self) -> ParserCounters:
@@ -114,7 +117,7 @@ class Firmware:
 
     def outgoing(self, t: float) -> bytes:
         """Telemetry and heartbeats due at time t (v2 only), as bytes for the radio."""
-        if self.config.protocol != "v2":
+        if not self._v2:
             return b""
         out = b""
         if t >= self._next_tlm - 1e-9:

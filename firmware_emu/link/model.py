@@ -47,12 +47,14 @@ import bisect
 import math
 from collections import deque
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from firmware_emu.link.errors import LinkError
 
 _EPS = 1e-9  # tolerance when comparing a due time with ``t`` [s]
+_BATCH_T_MAX = 1e6  # [s]: below it a few ulp of t stay far under half a character time
 
 
 @dataclass(frozen=True)
@@ -198,6 +200,11 @@ class LinkModel:
         self._rng_loss, self._rng_jitter, self._rng_ber, self._rng_outage = rng.spawn(4)
         self._c = params.char_s
         self._ro_s = params.packetization_chars * self._c
+        # `send` may take a write's characters in one step when no RO gap can open between
+        # two of them (RO of at least half a character: consecutive characters are one
+        # character time apart, up to a few ulp of t) and none of them fills a packet or the
+        # buffer (checked per write); otherwise it goes character by character
+        self._batch = self._ro_s >= 0.5 * self._c
         self._now = -math.inf
         self._uart_free = -math.inf  # sender UART busy until [s]
         self._last_char_end = -math.inf  # end of the last character into the XBee [s]
@@ -208,7 +215,9 @@ class LinkModel:
         self._rf_free = -math.inf  # radio busy until [s]
         self._last_arrival = -math.inf  # arrival of the last packet at the far XBee [s]
         self._dout_free = -math.inf  # far UART busy until [s]
-        self._due: deque[tuple[float, int, float]] = deque()  # (due [s], byte, send time [s])
+        # delivered packets, in order: [due times [s], bytes, send times [s], next byte]
+        self._due: deque[list[Any]] = deque()
+        self._next_t = math.inf  # due time of the first byte in ``_due`` (inf: none) [s]
         self._outage_starts: list[float] = []
         self._outage_ends: list[float] = []
         self._outage_horizon = 0.0  # random outages generated up to here [s]
@@ -216,7 +225,10 @@ class LinkModel:
     # ------------------------------------------------------------------ public API
     def send(self, t: float, data: bytes) -> None:
         """The sender writes ``data`` to its serial port at time ``t`` [s]."""
-        self._advance(t)
+        if t > self._now:
+            self._now = t
+        elif t < self._now - _EPS:
+            self._advance(t)  # raises
         n = len(data)
         if n == 0:
             return
@@ -224,28 +236,67 @@ class LinkModel:
         start = max(t, self._uart_free)
         bps = self.params.bytes_per_s
         limit = self.params.buffer_bytes
-        for k in range(n):
-            end = start + (k + 1) / bps
-            self._char_arrives(end, data[k], t, limit)
+        held = len(self._open) + n  # bytes in the open packet after the last character
+        if (
+            self._batch
+            and held < self.params.packet_bytes
+            and (limit is None or self._buffered + held <= limit)
+            and start < _BATCH_T_MAX
+        ):
+            # what `_char_arrives` does for each character, in one step: only the first may
+            # find the line silent for RO; none is dropped or closes a packet; the buffer's
+            # packets sent by the last one's end leave it (its occupancy only matters for
+            # drops, and none can happen here)
+            if self._open and start + 1 / bps - self._c >= self._last_char_end + self._ro_s:
+                self._close(self._last_char_end + self._ro_s)
+            end = start + n / bps  # = start + (k + 1) / bps for the last k
+            self._last_char_end = end
+            svc = self._in_service
+            while svc and svc[0][0] <= end:
+                self._buffered -= svc.popleft()[1]
+            self._open += data
+            self._open_sent += [t] * n
+        else:
+            for k in range(n):
+                self._char_arrives(start + (k + 1) / bps, data[k], t, limit)
         self._uart_free = start + n / bps
 
     def receive(self, t: float) -> bytes:
         """All bytes due by time ``t`` [s], in order, removed from the link."""
-        self._advance(t)
-        due = self._due
-        if not self._open and (not due or due[0][0] > t + _EPS):  # most ticks: nothing arrives
+        if t > self._now:
+            self._now = t
+        elif t < self._now - _EPS:
+            self._advance(t)  # raises
+        lim = t + _EPS
+        if self._open:
+            if t >= self._last_char_end + self._ro_s:
+                self._close(self._last_char_end + self._ro_s)
+        elif self._next_t > lim:  # most ticks: nothing arrives
             return b""
-        if self._open and t >= self._last_char_end + self._ro_s:
-            self._close(self._last_char_end + self._ro_s)
+        if self._next_t > lim:
+            return b""
+        due = self._due
         out = bytearray()
         st = self.stats
-        while due and due[0][0] <= t + _EPS:
-            when, b, sent = due.popleft()
-            out.append(b)
-            lat = when - sent
-            st.latency_sum_s += lat
-            if lat > st.latency_max_s:
-                st.latency_max_s = lat
+        lat_sum, lat_max = st.latency_sum_s, st.latency_max_s
+        while due:
+            pk = due[0]
+            whens, i = pk[0], pk[3]
+            if whens[i] > lim:
+                break
+            k = bisect.bisect_right(whens, lim, i)  # due times rise within a packet
+            out += pk[1][i:k]
+            for when, sent in zip(whens[i:k], pk[2][i:k], strict=True):
+                lat = when - sent
+                lat_sum += lat
+                if lat > lat_max:
+                    lat_max = lat
+            if k < len(whens):
+                pk[3] = k
+                break
+            due.popleft()
+        self._next_t = due[0][0][due[0][3]] if due else math.inf
+        st.latency_sum_s, st.latency_max_s = lat_sum, lat_max
         st.bytes_delivered += len(out)
         return bytes(out)
 
@@ -257,7 +308,7 @@ class LinkModel:
     def next_due(self) -> float | None:
         """Due time of the next scheduled byte [s], or None (bytes still being packetised are
         not scheduled until their packet closes)."""
-        return self._due[0][0] if self._due else None
+        return self._next_t if self._due else None
 
     # ------------------------------------------------------------------ internals
     def _advance(self, t: float) -> None:
@@ -312,12 +363,14 @@ class LinkModel:
             self._flip_bits(data)
         if p.output_pacing:
             out_start = max(arrival, self._dout_free)
-            self._dout_free = out_start + n * self._c
-            for j in range(n):
-                self._due.append((out_start + (j + 1) * self._c, data[j], sent[j]))
+            c = self._c
+            self._dout_free = out_start + n * c
+            whens = [out_start + (j + 1) * c for j in range(n)]
         else:
-            for j in range(n):
-                self._due.append((arrival, data[j], sent[j]))
+            whens = [arrival] * n
+        if not self._due:
+            self._next_t = whens[0]
+        self._due.append([whens, bytes(data), sent, 0])
 
     def _flip_bits(self, data: bytearray) -> None:
         nbits = 8 * len(data)

@@ -82,13 +82,16 @@ class LockstepLink:
     def tick(self, t: float) -> Sequence[CommandAck | Telemetry]:
         """Advance both directions to time t; returns what reached the station."""
         data = self.uplink.receive(t)
-        reply = self.firmware.receive(t, data) + self.firmware.outgoing(t)
+        fw = self.firmware
+        reply = fw.receive(t, data) + fw.outgoing(t)
         self.last_rx, self.last_reply = data, reply
         if reply:
             self.downlink.send(t, reply)
         back = self.downlink.receive(t)
-        out: list[CommandAck | Telemetry] = list(self._local_acks)
-        self._local_acks.clear()
+        out: list[CommandAck | Telemetry] = []
+        if self._local_acks:
+            out += self._local_acks
+            self._local_acks.clear()
         if not back or self.decoder is None:
             return out
         for m in self.decoder.feed(back):

@@ -102,15 +102,16 @@ class SimLog:
         opener: Callable[[Path], IO[bytes]] | None = None,
         chunk_size: int = DEFAULT_CHUNK_SIZE,
         fw_trace: bool = True,
+        background: bool = True,
     ) -> None:
         """``clock`` decides when the writer ends a chunk (~1 s of it), ``chunk_size`` when a
         write does; ``opener`` opens the file (a real-time shell passes a background-thread
-        file, see `ServeLog`)."""
+        file, see `ServeLog`); ``background``: chunks are compressed on a worker thread
+        (`LogWriter`; the same bytes, the loop does not wait for zstd)."""
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
-        self.writer = LogWriter(
-            path, chunk_size=chunk_size, metadata=metadata, clock=clock, opener=opener
-        )
+        self.writer = LogWriter(path, chunk_size=chunk_size, metadata=metadata, clock=clock,
+                                opener=opener, background=background)  # fmt: skip
         self._topics: dict[str, VehicleTopics] = {}
         self.record_fw_trace = fw_trace
         self._frames: dict[str, str] = {}  # vehicle → its truth frame, once its body is drawn
@@ -132,11 +133,13 @@ class SimLog:
         and `payloads.vehicle_state`, built from one ``tolist()`` of the state (the floats
         those builders take element by element); tests/firmware_emu/sim/test_log_records.py
         holds them equal."""
-        tp = self.topics(name)
+        tp = self._topics.get(name) or self.topics(name)
         ys = v.state.tolist()
-        tn = log_time_ns(t)
+        tn = round(t * 1e9)  # = log_time_ns(t) and payloads.timestamp(tn), inline
+        if tn < 0:
+            tn = 0
         write = self.writer.write
-        stamp = payloads.timestamp(tn)
+        stamp = {"sec": tn // 1_000_000_000, "nsec": tn % 1_000_000_000}
         qx, qy, qz, qw = payloads.quaternion_from_euler(ys[6], ys[7], ys[8])
         position = {"x": ys[0], "y": ys[1], "z": ys[2]}
         orientation = {"x": qx, "y": qy, "z": qz, "w": qw}
@@ -187,7 +190,9 @@ class SimLog:
         model), their reply, the IMU sample in and the pulses out."""
         if self.record_fw_trace:
             tp = self._topics.get(name) or self.topics(name)
-            self.writer.write(tp.fw_trace, log_time_ns(t), trace_payload(t, rx, reply, imu, pulses))
+            tn = round(t * 1e9)  # = log_time_ns(t), inline
+            self.writer.write(tp.fw_trace, tn if tn > 0 else 0,
+                              trace_payload(t, rx, reply, imu, pulses))  # fmt: skip
 
     def hl_tick(self, t: float, name: str, frame: MocapFrame | None, tick: StationTick) -> None:
         """One station tick; ``frame`` None while motion capture misses the body (a dropout)."""

@@ -38,5 +38,5 @@ def trace_payload(
         "rx": rx.hex(),
         "reply": reply.hex(),
         "imu": [] if s is None else [s.t, s.roll, s.pitch, s.yaw, s.p, s.q, s.r],
-        "pulses_us": [float(p) for p in pulses],
+        "pulses_us": [*map(float, pulses)],
     }

@@ -14,6 +14,7 @@ from groundstation.mcaplog.schemas.registry import LogLevel
 from groundstation.protocol.messages import Setpoint
 
 Quaternion = tuple[float, float, float, float]  # (x, y, z, w)
+_cos, _sin = math.cos, math.sin
 Floats = Sequence[float] | npt.NDArray[np.floating]  # a vector as tuple, list or numpy array
 
 
@@ -22,9 +23,9 @@ def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> Quaternion:
     (body → inertial, THESIS-NOTES §1), with w >= 0."""
     # halves as Python floats (exact for numpy scalars; Python float arithmetic is faster)
     hr, hp, hy = float(roll) / 2, float(pitch) / 2, float(yaw) / 2
-    cr, sr = math.cos(hr), math.sin(hr)
-    cp, sp = math.cos(hp), math.sin(hp)
-    cy, sy = math.cos(hy), math.sin(hy)
+    cr, sr = _cos(hr), _sin(hr)
+    cp, sp = _cos(hp), _sin(hp)
+    cy, sy = _cos(hy), _sin(hy)
     w = cy * cp * cr + sy * sp * sr
     x = cy * cp * sr - sy * sp * cr
     y = cy * sp * cr + sy * cp * sr

@@ -14,7 +14,9 @@ import struct
 import sys
 import zlib
 from array import array
+from collections import deque
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import IO, Any
 
 from mcap.data_stream import RecordBuilder
@@ -35,13 +37,13 @@ from mcap.records import (
 from mcap.writer import MCAP0_MAGIC, CompressionType
 
 _MSG_HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, log, publish
+_PACK_MSG_HEAD = _MSG_HEAD.pack
 _MSG_INDEX_HEAD = struct.Struct("<BQHI")  # opcode, record length, channel, records length
 _CHUNK_HEAD = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
 _OP_MESSAGE = int(Opcode.MESSAGE)
 _OP_MESSAGE_INDEX = int(Opcode.MESSAGE_INDEX)
 _OP_CHUNK = int(Opcode.CHUNK)
 _BIG_ENDIAN = sys.byteorder == "big"
-_NO_TIME = 1 << 64  # above every uint64 log time
 
 
 def _record(rec: McapRecord) -> bytes:
@@ -69,7 +71,12 @@ class McapRecordWriter:
         stream: IO[bytes],
         chunk_size: int = 1024 * 1024,
         compression: CompressionType = CompressionType.ZSTD,
+        *,
+        background: bool = False,
     ) -> None:
+        """``background``: compress and write the chunks (and metadata) on one worker thread,
+        in order, while the caller goes on (zstd and the file write release the GIL);
+        `flush` and `finish` wait for it, so the bytes and when they are out are as without."""
         self._stream = stream
         self._chunk_size = chunk_size
         if compression == CompressionType.ZSTD:
@@ -92,8 +99,6 @@ class McapRecordWriter:
         self._metadata_indexes: list[MetadataIndex] = []
         # the chunk in progress
         self._chunk = bytearray()
-        self._chunk_start = _NO_TIME  # lowest log time in the chunk (_NO_TIME while empty)
-        self._chunk_end = 0
         self._index: dict[int, array[int]] = {}  # channel -> log_time, offset, log_time, ...
         # statistics
         self._message_count = 0
@@ -102,6 +107,13 @@ class McapRecordWriter:
         self._channel_counts: dict[int, int] = {}
         self._chunk_count = 0
         self._metadata_count = 0
+        # the worker (background): chunks and metadata records still being written, in order
+        self._pool = (
+            ThreadPoolExecutor(max_workers=1, thread_name_prefix="mcap-chunks")
+            if background and self._compression
+            else None
+        )
+        self._jobs: deque[Future[None]] = deque()
 
     def _write(self, data: bytes) -> None:
         self._stream.write(data)
@@ -140,28 +152,42 @@ class McapRecordWriter:
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         self._metadata_count += 1
-        rec = _record(Metadata(name=name, metadata=data))
+        self._run(self._emit_metadata, name, _record(Metadata(name=name, metadata=data)))
+
+    def _emit_metadata(self, name: str, rec: bytes) -> None:
         self._metadata_indexes.append(MetadataIndex(offset=self._pos, length=len(rec), name=name))
         self._write(rec)
+
+    def _run(self, job: Callable[..., None], *args: Any) -> None:
+        """``job(*args)`` now, or queued on the worker after the jobs before it."""
+        if self._pool is None:
+            job(*args)
+            return
+        jobs = self._jobs
+        while jobs and jobs[0].done():
+            jobs.popleft().result()  # a failed write raises here, at the next record
+        jobs.append(self._pool.submit(job, *args))
+
+    def _wait(self) -> None:
+        """Every queued job done (its error raised)."""
+        jobs = self._jobs
+        while jobs:
+            jobs.popleft().result()
 
     def add_message(
         self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
     ) -> None:
-        # the hot path: the file-wide statistics are folded in per chunk (_finalize_chunk)
+        # the hot path: the chunk's time range and the file-wide statistics are folded in per
+        # chunk (_finalize_chunk), from the message index
         chunk = self._chunk
-        offset = len(chunk)
-        chunk += _MSG_HEAD.pack(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time,
-                                publish_time)  # fmt: skip
-        chunk += data
         idx = self._index.get(channel_id)
         if idx is None:
             idx = self._index[channel_id] = array("Q")
         idx.append(log_time)
-        idx.append(offset)
-        if log_time < self._chunk_start:
-            self._chunk_start = log_time
-        if log_time > self._chunk_end:
-            self._chunk_end = log_time
+        idx.append(len(chunk))
+        chunk += _PACK_MSG_HEAD(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time,
+                                publish_time)  # fmt: skip
+        chunk += data
         if len(chunk) > self._chunk_size:
             self._finalize_chunk()
 
@@ -170,26 +196,35 @@ class McapRecordWriter:
             self._finalize_chunk()
 
     def _finalize_chunk(self) -> None:
-        if not self._index:  # no message in the chunk (maybe schemas or channels: they wait)
+        index = self._index
+        if not index:  # no message in the chunk (maybe schemas or channels: they wait)
             return
         self._chunk_count += 1
+        # the chunk's time range: the lowest and highest log time in its message index
+        start = min(min(idx[::2]) for idx in index.values())
+        end = max(max(idx[::2]) for idx in index.values())
         # the file-wide statistics, as mcap's writer keeps them per message
-        if self._message_count == 0 or self._chunk_start < self._start_time:
-            self._start_time = self._chunk_start
-        if self._chunk_end > self._end_time:
-            self._end_time = self._chunk_end
+        if self._message_count == 0 or start < self._start_time:
+            self._start_time = start
+        if end > self._end_time:
+            self._end_time = end
         counts = self._channel_counts
-        for cid, idx in self._index.items():  # channels in order of first message, as mcap
+        for cid, idx in index.items():  # channels in order of first message, as mcap
             n = len(idx) // 2
             counts[cid] = counts.get(cid, 0) + n
             self._message_count += n
         data = bytes(self._chunk)
+        self._chunk = bytearray()
+        self._index = {}
+        self._run(self._emit_chunk, data, index, start, end)
+
+    def _emit_chunk(self, data: bytes, index: dict[int, array[int]], start: int, end: int) -> None:
+        """Compress and write one chunk and its message indexes; note its chunk index."""
         compressed = self._compress(data)
         name = self._compression.encode()
         body_len = 8 + 8 + 8 + 4 + 4 + len(name) + 8 + len(compressed)
         head = (
-            _CHUNK_HEAD.pack(_OP_CHUNK, body_len, self._chunk_start, self._chunk_end, len(data),
-                             zlib.crc32(data))
+            _CHUNK_HEAD.pack(_OP_CHUNK, body_len, start, end, len(data), zlib.crc32(data))
             + struct.pack("<I", len(name)) + name + struct.pack("<Q", len(compressed))
         )  # fmt: skip
         chunk_start = self._pos
@@ -199,7 +234,7 @@ class McapRecordWriter:
         offsets: dict[int, int] = {}
         parts: list[bytes] = []
         n = 0
-        for cid, idx in self._index.items():
+        for cid, idx in index.items():
             if _BIG_ENDIAN:  # pragma: no cover
                 idx.byteswap()
             entries = idx.tobytes()
@@ -211,8 +246,8 @@ class McapRecordWriter:
         self._write(b"".join(parts))
         self._chunk_indexes.append(
             ChunkIndex(
-                message_start_time=self._chunk_start,
-                message_end_time=self._chunk_end,
+                message_start_time=start,
+                message_end_time=end,
                 chunk_start_offset=chunk_start,
                 chunk_length=len(head) + len(compressed),
                 message_index_offsets=offsets,
@@ -222,19 +257,22 @@ class McapRecordWriter:
                 uncompressed_size=len(data),
             )
         )
-        self._chunk = bytearray()
-        self._chunk_start = _NO_TIME
-        self._chunk_end = 0
-        self._index = {}
 
     def flush(self) -> None:
         """End the chunk in progress (if it has messages) and flush the stream."""
         self._finalize_chunk()
+        self._wait()
         self._stream.flush()
 
     def finish(self) -> None:
         """The last chunk, data end, summary and footer, as `mcap.writer.Writer.finish`."""
         self._finalize_chunk()
+        if self._pool is not None:
+            try:
+                self._wait()
+            finally:
+                self._pool.shutdown()
+                self._pool = None
         self._write(_record(DataEnd(data_section_crc=0)))
         summary_start = self._pos
         b = RecordBuilder()

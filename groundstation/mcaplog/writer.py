@@ -68,6 +68,8 @@ class LogWriter:
     `backend`: "fast" (default) encodes with `fastjson` (orjson) and writes records with
     `McapRecordWriter`; "mcap" is the previous path (stdlib `json` and `mcap.writer.Writer`),
     kept for benchmarks and cross-checks. Both write the same records and the same values.
+    ``background`` (fast backend): chunks are compressed and written on a worker thread
+    (`McapRecordWriter`); the same bytes, and `flush`/`close` still return once they are out.
     """
 
     def __init__(
@@ -83,6 +85,7 @@ class LogWriter:
         metadata: Mapping[str, str] | None = None,
         opener: Callable[[Path], IO[bytes]] | None = None,
         backend: Literal["fast", "mcap"] = "fast",
+        background: bool = False,
     ) -> None:
         if backend not in ("fast", "mcap"):
             raise ValueError(f"unknown backend {backend!r} (fast or mcap)")
@@ -100,7 +103,9 @@ class LogWriter:
         )
         self._writer: McapRecordWriter | Writer
         if backend == "fast":
-            self._writer = McapRecordWriter(self._file, chunk_size, CompressionType.ZSTD)
+            self._writer = McapRecordWriter(
+                self._file, chunk_size, CompressionType.ZSTD, background=background
+            )
             self._encode: Callable[[Any], bytes] = fastjson.dumps
         else:
             self._writer = Writer(
@@ -149,6 +154,17 @@ class LogWriter:
         self._sequence[cid] = 0
         return cid
 
+    def _checked(self, topic: str, log_time_ns: Any) -> tuple[int, int]:
+        """(channel, log time) of a write, or the error it deserves: the log is closed, the
+        time is not a non-negative int, the topic is unknown (`UnknownTopicError`)."""
+        if self._closed:
+            raise McapLogError(f"write to {topic!r} after the log {self.path} was closed")
+        t = int(log_time_ns) if isinstance(log_time_ns, int | np.integer) else -1
+        if t < 0:
+            raise McapLogError(f"log_time_ns must be a non-negative int, got {log_time_ns!r}")
+        cid = self._channel_ids.get(topic)
+        return (self._channel(topic) if cid is None else cid), t
+
     def write(
         self,
         topic: str,
@@ -157,30 +173,24 @@ class LogWriter:
         publish_time_ns: int | None = None,
     ) -> None:
         """Append one message. `log_time_ns` is the (simulation or wall) time in integer ns."""
-        if self._closed:
-            raise McapLogError(f"write to {topic!r} after the log {self.path} was closed")
-        if type(log_time_ns) is int:  # the common case, checked cheaply
-            t = log_time_ns
-        elif isinstance(log_time_ns, int | np.integer):
-            t = int(log_time_ns)
-        else:
-            t = -1
-        if t < 0:
-            raise McapLogError(f"log_time_ns must be a non-negative int, got {log_time_ns!r}")
-        cid = self._channel_ids.get(topic)
-        if cid is None:
-            cid = self._channel(topic)
+        cid = self._channel_ids.get(topic)  # emptied by close(): a closed log takes the check
+        if cid is None or type(log_time_ns) is not int or log_time_ns < 0:
+            cid, log_time_ns = self._checked(topic, log_time_ns)
         data = self._encode(payload)
         if self._validate:
-            schema_name = schema_for_topic(topic)
-            errors = validation_errors(fastjson.loads(data), SCHEMAS[schema_name])
-            if errors:
-                raise McapLogError(f"payload on {topic} violates {schema_name}: {errors}")
+            self._check_payload(topic, data)
         seq = self._sequence[cid] = self._sequence[cid] + 1
+        publish = log_time_ns if publish_time_ns is None else int(publish_time_ns)
         # positional: (channel_id, log_time, data, publish_time, sequence) in both backends
-        self._add_message(cid, t, data, t if publish_time_ns is None else int(publish_time_ns), seq)
+        self._add_message(cid, log_time_ns, data, publish, seq)
         if self._clock() - self._last_flush >= self._flush_interval_s:  # = maybe_flush()
             self.flush()
+
+    def _check_payload(self, topic: str, data: bytes) -> None:
+        schema_name = schema_for_topic(topic)
+        errors = validation_errors(fastjson.loads(data), SCHEMAS[schema_name])
+        if errors:
+            raise McapLogError(f"payload on {topic} violates {schema_name}: {errors}")
 
     def clock_origin(self, monotonic_s: float) -> ClockOrigin:
         """Record that this log's t = 0 is ``time.monotonic()`` = ``monotonic_s`` (see
@@ -231,6 +241,7 @@ class LogWriter:
         if self._closed:
             return
         self._closed = True
+        self._channel_ids = {}  # later writes take `_checked`, which refuses them
         try:
             self._writer.finish()
         finally:

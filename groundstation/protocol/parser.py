@@ -90,16 +90,18 @@ class V2Decoder:
         """Decode ``data``; returns the messages completed by it (possibly none).
 
         Equivalent to `_step` on each byte in turn, replay drained after each (tests check it);
-        two shortcuts only batch what the machine would do anyway: HUNT skips to the next 0xA5
-        with ``find``, and BODY copies the bytes before a frame's last one in one slice.
+        three shortcuts only batch what the machine would do anyway: HUNT skips to the next 0xA5
+        with ``find``, a header whose length and id pass takes LEN and ID with it, and BODY
+        copies a frame's bytes in one slice (and completes it when the last one is in).
         """
         self._out = []
         buf = bytes(data)
         n = len(buf)
         c = self.counters
         c.bytes_in += n
+        frame = self._frame
         i = 0
-        while i < n:
+        while i < n:  # the replay is empty here: every step below drains it
             st = self.state
             if st is State.HUNT:
                 j = buf.find(SYNC, i)
@@ -108,17 +110,41 @@ class V2Decoder:
                     break
                 c.bytes_skipped += j - i
                 i = j
+                if j + 2 < n and self._header_ok(buf[j + 1], buf[j + 2]):
+                    # sync, len and id as their three `_step`s would take them
+                    frame[0:3] = buf[j : j + 3]
+                    self._n = 3
+                    self._total = OVERHEAD + buf[j + 1]
+                    self.state = State.BODY
+                    i = j + 3
+                    continue
             elif st is State.BODY:
-                k = min(self._total - self._n, n - i) - 1
-                if k > 0:
-                    self._frame[self._n : self._n + k] = buf[i : i + k]
-                    self._n += k
-                    i += k
+                need = self._total - self._n
+                k = min(need, n - i)
+                frame[self._n : self._n + k] = buf[i : i + k]
+                self._n += k
+                i += k
+                if k == need:  # the frame's last byte: as `_step` would, check it
+                    self._complete()
+                    self._drain()
+                continue
             self._step(buf[i])
             i += 1
             self._drain()
         out, self._out = self._out, []
         return out
+
+    def _header_ok(self, length: int, msg_id: int) -> bool:
+        """Whether LEN and ID, as `_step` checks them, let a candidate with this length and id
+        byte go on to BODY (False: `_step` rejects it, or the caller lets `_step` decide)."""
+        if length > MAX_PAYLOAD:
+            return False
+        if self.auth is not None and msg_id & AUTH_FLAG:
+            base = PAYLOAD_LEN.get(msg_id & ~AUTH_FLAG)
+            expected = None if base is None else base + AUTH_LEN
+        else:
+            expected = PAYLOAD_LEN.get(msg_id)
+        return expected is None or expected == length
 
     def flush(self) -> Sequence[Message]:
         """The link went idle: abandon incomplete candidates, re-scan their bytes.

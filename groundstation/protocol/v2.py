@@ -206,9 +206,9 @@ def _telemetry_payload(m: Telemetry) -> bytes:
     pulse_hi = int(PULSE_MAX_US * DUS)
     return _TELEMETRY.pack(
         t_ms,
-        VehicleMode(m.mode),
+        _MODES.get(m.mode) or VehicleMode(m.mode),  # the member (a wrong value: as before)
         flags,
-        Failsafe(m.failsafe),
+        _FAILSAFES.get(m.failsafe) or Failsafe(m.failsafe),
         clamped(m.calibration_remaining_s, CAL_REMAINING_PER_S, 0, 0xFFFF, "calibration_remaining"),
         wrapped_angle(roll, CDEG, "telemetry roll"),
         clamped_angle(pitch, CDEG, TILT_LIMIT_DEG, "telemetry pitch"),
@@ -277,13 +277,18 @@ def decode_payload(msg_id: int, seq: int, payload: bytes) -> Message | None:
     return None
 
 
+_MODES = VehicleMode._value2member_map_  # value → member: `VehicleMode(v)` without the call
+_FAILSAFES = Failsafe._value2member_map_
+_RESETS = ResetCause._value2member_map_
+
+
 def _telemetry(seq: int, payload: bytes) -> Telemetry | None:
     (t_ms, mode, flags, failsafe, cal, roll, pitch, yaw, p, q, r, m1, m2, m3, m4, rate, good,
      bad, skipped, last_seq, age) = _TELEMETRY.unpack(payload)  # fmt: skip
     pulse_hi = PULSE_MAX_US * DUS
     if (
-        mode not in VehicleMode._value2member_map_
-        or failsafe not in Failsafe._value2member_map_
+        mode not in _MODES
+        or failsafe not in _FAILSAFES
         or flags & ~FLAGS_KNOWN
         or not (
             _angle_ok(roll, 180.0) and _angle_ok(pitch, TILT_LIMIT_DEG) and _angle_ok(yaw, 180.0)
@@ -296,11 +301,11 @@ def _telemetry(seq: int, payload: bytes) -> Telemetry | None:
     has_seq = bool(flags & FLAG_HAS_SEQ)
     return Telemetry(
         t=t_ms / 1000.0,
-        mode=VehicleMode(mode),
+        mode=_MODES[mode],  # type: ignore[arg-type]
         led_on=bool(flags & FLAG_LED),
         calibration_remaining_s=cal / CAL_REMAINING_PER_S,
         armed=bool(flags & FLAG_ARMED),
-        failsafe=Failsafe(failsafe),
+        failsafe=_FAILSAFES[failsafe],  # type: ignore[arg-type]
         attitude=(a(roll, CDEG), a(pitch, CDEG), a(yaw, CDEG)),
         rates=(a(p, DDEG_S), a(q, DDEG_S), a(r, DDEG_S)),
         pulses_us=(m1 / DUS, m2 / DUS, m3 / DUS, m4 / DUS),
@@ -311,5 +316,5 @@ def _telemetry(seq: int, payload: bytes) -> Telemetry | None:
         last_seq=last_seq if has_seq else None,
         last_seq_t=(t_ms - age) / 1000.0 if has_seq else None,
         seq=seq,
-        reset_cause=ResetCause((flags & FLAG_RESET_MASK) >> FLAG_RESET_SHIFT),
+        reset_cause=_RESETS[(flags & FLAG_RESET_MASK) >> FLAG_RESET_SHIFT],  # type: ignore[arg-type]
     )
