@@ -117,6 +117,7 @@ def whole_process(duration_s: float) -> tuple[float, float]:
 
 GROUPS = {  # path fragment → part of the loop (first match wins)
     "firmware_emu/physics/dynamics": "plant (numba RK4)",
+    "firmware_emu/physics/kernels": "plant (numba RK4)",
     "firmware_emu/physics/imu": "IMU model",
     "firmware_emu/autopilot/comms": "firmware comms twin",
     "firmware_emu/autopilot/": "autopilot twin",

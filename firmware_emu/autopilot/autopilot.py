@@ -36,6 +36,7 @@ from groundstation.protocol.messages import Command, CommandAck, CommandKind, Se
 # it a deadline that falls exactly on a tick fires one tick late about half the time. The C
 # firmware counts integer microseconds and has no such error (found by its differential test).
 TIME_EPS_S = 1e-9
+_HALF_PI = math.pi / 2
 
 
 class Autopilot:
@@ -77,6 +78,10 @@ class Autopilot:
         self._pulses = self._off
         self._t_prev: float | None = None
         self._loops = 0
+        # per-tick constants of the loop (params is frozen)
+        self._dt = params.dt
+        self._dt_max = 5.0 * params.dt
+        self._gyro_range = params.gyro_range_rad_s
 
     # ----------------------------------------------------------------- messages
     def handle_setpoint(self, t: float, sp: Setpoint) -> None:
@@ -167,32 +172,35 @@ class Autopilot:
     def step(self, t: float, imu: ImuSample) -> tuple[float, ...]:
         """One control-loop iteration at time ``t``; returns the per-motor ESC pulses [µs]."""
         pr = self.params
-        dt = pr.dt if self._t_prev is None else min(max(t - self._t_prev, 0.0), 5.0 * pr.dt)
+        t_prev = self._t_prev
+        dt = self._dt if t_prev is None else _clip(t - t_prev, 0.0, self._dt_max)
         self._t_prev = t
         self._loops += 1
-        g = pr.gyro_range_rad_s
-        raw = (
-            wrap_angle(_finite(imu.roll)),
-            min(max(_finite(imu.pitch), -math.pi / 2), math.pi / 2),
-            min(max(_finite(imu.p), -g), g),
-            min(max(_finite(imu.q), -g), g),
-            min(max(_finite(imu.r), -g), g),
-        )
+        g = self._gyro_range
+        raw_roll = wrap_angle(_finite(imu.roll))
+        raw_pitch = _reading(imu.pitch, _HALF_PI)
+        raw_p = _reading(imu.p, g)
+        raw_q = _reading(imu.q, g)
+        raw_r = _reading(imu.r, g)
         cal = self.calibration
-        if self.mode is AutopilotMode.CALIBRATING and cal.add(t, raw):
+        if self.mode is AutopilotMode.CALIBRATING and cal.add(
+            t, (raw_roll, raw_pitch, raw_p, raw_q, raw_r)
+        ):
             self.mode = AutopilotMode.DISARMED
         off = cal.angle_offsets
         gb = cal.gyro_biases
-        roll = raw[0] - off[0]
-        pitch = raw[1] - off[1]
-        rates = (raw[2] - gb[0], raw[3] - gb[1], raw[4] - gb[2])
+        roll = raw_roll - off[0]
+        pitch = raw_pitch - off[1]
+        rates = (raw_p - gb[0], raw_q - gb[1], raw_r - gb[2])
         if self._yaw_t is None:
             self._yaw = wrap_angle(_finite(imu.yaw))
         else:
-            yaw_rate = (math.sin(roll) * rates[1] + math.cos(roll) * rates[2]) / max(
-                math.cos(pitch), 0.1
+            cos_pitch = math.cos(pitch)
+            yaw_rate = (math.sin(roll) * rates[1] + math.cos(roll) * rates[2]) / (
+                0.1 if cos_pitch < 0.1 else cos_pitch
             )
-            self._yaw = wrap_angle(self._yaw + yaw_rate * max(t - self._yaw_t, 0.0))
+            since = t - self._yaw_t
+            self._yaw = wrap_angle(self._yaw + yaw_rate * (0.0 if since < 0.0 else since))
             self._yaw_t = t
         self._att = (roll, pitch, self._yaw)
         self._rates = rates
@@ -212,7 +220,7 @@ class Autopilot:
             thrust = pr.pulse_min_us
         else:
             lim = pr.tilt_limit_rad
-            att_sp = (min(max(sp.roll, -lim), lim), min(max(sp.pitch, -lim), lim), sp.yaw)
+            att_sp = (_clip(sp.roll, -lim, lim), _clip(sp.pitch, -lim, lim), sp.yaw)
             thrust = float(sp.thrust_us)
         self._pulses = self._ctrl.update(att_sp, self._att, rates, thrust, dt)
         return self._pulses
@@ -266,3 +274,17 @@ def _finite(x: float) -> float:
     """``x`` as float, non-finite readings replaced by 0."""
     v = float(x)
     return v if math.isfinite(v) else 0.0
+
+
+def _reading(x: float, limit: float) -> float:
+    """A sensor reading as the loop takes it: ``min(max(_finite(x), -limit), limit)``."""
+    v = float(x)
+    if not math.isfinite(v):
+        return 0.0
+    return -limit if v < -limit else (limit if v > limit else v)
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    """``min(max(x, lo), hi)`` for ``lo < hi``: the same value (a NaN passes through, as there),
+    without two builtin calls (pinned in tests/firmware_emu/autopilot/test_autopilot_clip.py)."""
+    return lo if x < lo else (hi if x > hi else x)

@@ -44,6 +44,11 @@ class AttitudeController:
         self._ki = tuple(float(v) for v in params.rate_i_us)
         self._i_lim = tuple(float(v) for v in params.integrator_limit_us)
         self._u_lim = tuple(float(v) for v in params.output_limit_us)
+        self._pulse_lo, self._pulse_hi = params.pulse_min_us, params.pulse_max_us
+        # per axis: (angle P, rate limit, rate P, output limit), what one axis of the loop reads
+        self._axis_gains = tuple(
+            zip(self._angle_p, self._rate_lim, self._kp, self._u_lim, strict=True)
+        )
         self.integrators_us = [0.0, 0.0, 0.0]  # I terms [µs]
         self.rate_setpoint = [0.0, 0.0, 0.0]  # last rate setpoint [rad/s]
         self.command_us = [0.0, 0.0, 0.0]  # last (roll, pitch, yaw) command [µs]
@@ -69,25 +74,26 @@ class AttitudeController:
         ``attitude_sp``, ``attitude``: (roll, pitch, yaw) [rad]; ``rates``: (p, q, r) [rad/s];
         ``thrust_us``: collective [µs]; ``dt``: time since the last iteration [s].
         """
-        pr = self.params
         rate_sp = [0.0, 0.0, 0.0]
         rate_err = [0.0, 0.0, 0.0]
         u = [0.0, 0.0, 0.0]
         u_clipped = [False, False, False]
-        for i in range(3):
+        integ = self.integrators_us
+        for i, (k_angle, rate_lim, kp, u_lim) in enumerate(self._axis_gains):
             e = float(attitude_sp[i]) - float(attitude[i])
             if i == 2:
                 e = wrap_angle(e)
-            rs = _clamp(self._angle_p[i] * e, self._rate_lim[i])
+            rs = _clamp(k_angle * e, rate_lim)
             re = rs - float(rates[i])
-            ur = self._kp[i] * re + self.integrators_us[i]
-            ui = _clamp(ur, self._u_lim[i])
+            ur = kp * re + integ[i]
+            ui = _clamp(ur, u_lim)
             rate_sp[i], rate_err[i], u[i], u_clipped[i] = rs, re, ui, ui != ur
-        lo, hi = pr.pulse_min_us, pr.pulse_max_us
+        u0, u1, u2 = u
+        lo, hi = self._pulse_lo, self._pulse_hi
         pulses = []
         motor_sat = False
-        for row in self._mixer:
-            raw = thrust_us + row[0] * u[0] + row[1] * u[1] + row[2] * u[2]
+        for m0, m1, m2 in self._mixer:
+            raw = thrust_us + m0 * u0 + m1 * u1 + m2 * u2
             if raw < lo or raw > hi or raw != raw:
                 motor_sat = True
                 raw = lo if not raw >= lo else hi if raw > hi else raw
@@ -99,9 +105,7 @@ class AttitudeController:
             any_sat = any_sat or axis_sat
             if axis_sat and _sign(rate_err[i]) == _sign(u[i]):
                 continue
-            self.integrators_us[i] = _clamp(
-                self.integrators_us[i] + self._ki[i] * rate_err[i] * dt, self._i_lim[i]
-            )
+            integ[i] = _clamp(integ[i] + self._ki[i] * rate_err[i] * dt, self._i_lim[i])
         self.rate_setpoint = rate_sp
         self.command_us = u
         self.saturated = any_sat

@@ -152,6 +152,9 @@ class CoupledPair:
     state0: np.ndarray  # the coupled state the capture started (CG, V3, upper's attitude)
     _cache_t: float = field(default=math.nan, repr=False)
     _cache: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    _member_consts: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = field(
+        default_factory=dict, repr=False
+    )
 
     def member_state(self, name: str) -> np.ndarray:
         """The coupled state seen as one member's own 12 + 4 state (its CG, axes, rotors)."""
@@ -162,22 +165,26 @@ class CoupledPair:
         if hit is not None:
             return hit
         m = self.body.upper if name == self.config.upper else self.body.lower
+        consts = self._member_consts.get(name)
+        if consts is None:  # per member, fixed at the capture: its yaw rotation, CG, rotors
+            idx = N_RIGID + np.asarray(m.rotor_indices, dtype=np.intp)
+            consts = self._member_consts[name] = (rot_z(m.yaw_rad), np.asarray(m.cg_offset_m), idx)
+        Rz, r_arr, rotor_idx = consts
         y = self.plant.state
         R = rotation_zyx(float(y[6]), float(y[7]), float(y[8]))
         w = y[9:12]
         r = m.cg_offset_m
-        Rz = rot_z(m.yaw_rad)
         # Member.position / velocity / attitude / rates, inlined (called every LL step)
         wxr = np.array(
             [w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]]
         )
         out = np.zeros(N_RIGID + 4)
-        out[0:3] = y[0:3] + R @ np.asarray(r)
+        out[0:3] = y[0:3] + R @ r_arr
         out[3:6] = y[3:6] + R @ wxr
         out[6:9] = euler_zyx(R @ Rz)
         out[9:12] = Rz.T @ w
         if m.rotor_indices:
-            out[N_RIGID:] = y[N_RIGID + np.asarray(m.rotor_indices)]
+            out[N_RIGID:] = y[rotor_idx]
         self._cache[name] = out
         return out
 

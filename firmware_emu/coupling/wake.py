@@ -99,16 +99,25 @@ def slipstream(
     if rotor_radius_m <= 0.0:
         raise AeroError("rotor radius must be positive")
     v_h = induced_velocity_hover(thrust_n, rho, math.pi * rotor_radius_m**2)
-    h = distance_below_m
+    return Slipstream(
+        *_slipstream_at(v_h, rotor_radius_m, distance_below_m, mixing_rate, mixing_onset_m)
+    )
+
+
+def _slipstream_at(
+    v_h: float, rotor_radius_m: float, h: float, mixing_rate: float, mixing_onset_m: float
+) -> tuple[float, float]:
+    """`slipstream`'s (radius, speed) from the rotor's hover induced velocity ``v_h`` (which
+    depends on the thrust only, so `wake_thrust_factors` computes it once per upper rotor)."""
     growth = 1.0 + h / math.hypot(h, rotor_radius_m)
     if v_h == 0.0 or growth <= 1e-12:
-        return Slipstream(math.inf if v_h else 0.0, 0.0)
+        return (math.inf if v_h else 0.0, 0.0)
     v = v_h * growth
     r = rotor_radius_m / math.sqrt(growth)
     if h > 0.0 and mixing_rate > 0.0:
         r_w = r + mixing_rate * h * h / (h + mixing_onset_m)
-        return Slipstream(r_w, v * r / r_w)
-    return Slipstream(r, v)
+        return (r_w, v * r / r_w)
+    return (r, v)
 
 
 def disk_overlap_fraction(disk_radius_m: float, wake_radius_m: float, distance_m: float) -> float:
@@ -186,6 +195,15 @@ def wake_thrust_factors(
         raise AeroError("one clean thrust per lower rotor")
     R = prop.radius_m
     A = prop.area_m2
+    if R <= 0.0:
+        raise AeroError("rotor radius must be positive")
+    # Each upper rotor's (hub, v_h) once: its slipstream's strength depends on its thrust only.
+    area_u = math.pi * R**2
+    uppers = [
+        (pu, induced_velocity_hover(tu, rho, area_u))
+        for pu, tu in zip(upper_rotors_m, upper_thrusts_n, strict=True)
+        if tu > 0.0
+    ]
     factors: list[float] = []
     for pl, t0 in zip(lower_rotors_m, lower_clean_thrusts_n, strict=True):
         if t0 <= 0.0:
@@ -195,14 +213,12 @@ def wake_thrust_factors(
         v0 = induced_velocity_hover(t0, rho, A)
         vp = prop.pitch_speed(omega)
         cover, loss = 0.0, 0.0
-        for pu, tu in zip(upper_rotors_m, upper_thrusts_n, strict=True):
-            if tu <= 0.0:
-                continue
-            s = slipstream(tu, R, pu[2] - pl[2], rho, mixing_rate, mixing_onset_m)
-            f = disk_overlap_fraction(R, s.radius_m, math.hypot(pu[0] - pl[0], pu[1] - pl[1]))
+        for pu, v_h in uppers:
+            radius, speed = _slipstream_at(v_h, R, pu[2] - pl[2], mixing_rate, mixing_onset_m)
+            f = disk_overlap_fraction(R, radius, math.hypot(pu[0] - pl[0], pu[1] - pl[1]))
             if f > 0.0:
                 cover += f
-                loss += f * (1.0 - fixed_speed_thrust_ratio(s.speed_m_s, v0, vp))
+                loss += f * (1.0 - fixed_speed_thrust_ratio(speed, v0, vp))
         if cover > 1.0:
             loss /= cover
         factors.append(1.0 - loss)

@@ -1,5 +1,6 @@
-"""The vehicles' physics: parameter sets with sources, the 12-state rigid body (numba RK4 and a
-`solve_ivp` reference), the IMU model and open-loop input profiles. Pure.
+"""The vehicles' physics: parameter sets with sources, the 12-state rigid body (`dynamics`: the
+model, `Plant` and a `solve_ivp` reference; its compiled numba RK4 in `kernels`), the IMU
+model and open-loop input profiles. Pure.
 """
 
 from firmware_emu.physics.dynamics import (

@@ -14,10 +14,11 @@ factor η_i (1 unless a wake model says otherwise):
 Euler rates from (3.19–3.21), motor lag ``ω̇_i = (ω_cmd,i − ω_i)/τ_m``.
 
 The integrator is fixed-step classical RK4 with zero-order hold on the commands, compiled
-with numba (a pure-Python RK4 step costs ~30 µs, too slow for 100× real time at 1 kHz; the
-compiled one costs ~1 µs). `Plant.step` maps the pulses to rotor speeds inside the same
-compiled call (`_step_pulses`: the operations of `omega_from_pulses` in the same order, so the
-same bits; one call per LL period instead of a dozen small numpy operations around it).
+with numba in `firmware_emu.physics.kernels` (a pure-Python RK4 step costs ~30 µs, too slow for
+100× real time at 1 kHz; the compiled one costs well under 1 µs). `Plant.step` maps the pulses
+to rotor speeds inside the same compiled call (`kernels.step_pulses`: the operations of
+`omega_from_pulses` in the same order, so the same bits; one call per LL period, all its RK4
+steps inside, instead of a dozen small numpy operations around it).
 ``simulate_reference`` integrates the same derivative with ``scipy.integrate.solve_ivp`` (RK45,
 the method of MATLAB's ode45) for validation; scipy loads only when it is called.
 
@@ -32,176 +33,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from firmware_emu.physics.vehicles import G, VehicleParams
+from firmware_emu.physics import kernels
+from firmware_emu.physics.vehicles import VehicleParams
 
 X, Y, Z, VX, VY, VZ, PHI, THETA, PSI, P, Q, R = range(12)
 N_RIGID = 12
-
-# Packed constants, indices into the float64 array the compiled kernels take.
-_C_M, _C_IXX, _C_IYY, _C_IZZ, _C_KT, _C_KTAU = range(6)
-_C_DX, _C_DY, _C_DZ, _C_TAU, _C_G, _C_GROUND_Z, _C_GROUND_ON = range(6, 13)
-_N_CONST = 13
-
-
-@njit(cache=True, fastmath=False)
-def _derivative(
-    y: np.ndarray,
-    omega_cmd: np.ndarray,
-    c: np.ndarray,
-    rx: np.ndarray,
-    ry: np.ndarray,
-    spin: np.ndarray,
-    eta: np.ndarray,
-    f_ext: np.ndarray,
-    m_ext: np.ndarray,
-) -> np.ndarray:  # pragma: no cover - compiled
-    n = rx.shape[0]
-    dy = np.zeros_like(y)
-    m = c[_C_M]
-    ixx = c[_C_IXX]
-    iyy = c[_C_IYY]
-    izz = c[_C_IZZ]
-    kt = c[_C_KT]
-    ktau = c[_C_KTAU]
-    tau = c[_C_TAU]
-    phi = y[6]
-    th = y[7]
-    psi = y[8]
-    p = y[9]
-    q = y[10]
-    r = y[11]
-    thrust = 0.0
-    mx = 0.0
-    my = 0.0
-    mz = 0.0
-    for i in range(n):
-        if tau > 0.0:
-            w = y[12 + i]
-            dy[12 + i] = (omega_cmd[i] - w) / tau
-        else:
-            w = omega_cmd[i]
-        if w < 0.0:
-            w = 0.0
-        ti = eta[i] * kt * w * w
-        thrust += ti
-        mx += ry[i] * ti
-        my -= rx[i] * ti
-        mz += spin[i] * ktau * w * w
-    sphi = np.sin(phi)
-    cphi = np.cos(phi)
-    sth = np.sin(th)
-    cth = np.cos(th)
-    spsi = np.sin(psi)
-    cpsi = np.cos(psi)
-    r13 = cphi * sth * cpsi + sphi * spsi
-    r23 = cphi * sth * spsi - sphi * cpsi
-    r33 = cphi * cth
-    dy[0] = y[3]
-    dy[1] = y[4]
-    dy[2] = y[5]
-    dy[3] = (thrust * r13 - c[_C_DX] * y[3] + f_ext[0]) / m
-    dy[4] = (thrust * r23 - c[_C_DY] * y[4] + f_ext[1]) / m
-    dy[5] = (thrust * r33 - c[_C_DZ] * y[5] + f_ext[2]) / m - c[_C_G]
-    tth = sth / cth
-    dy[6] = p + sphi * tth * q + cphi * tth * r
-    dy[7] = cphi * q - sphi * r
-    dy[8] = (sphi * q + cphi * r) / cth
-    dy[9] = (mx + m_ext[0] + (iyy - izz) * q * r) / ixx
-    dy[10] = (my + m_ext[1] + (izz - ixx) * p * r) / iyy
-    dy[11] = (mz + m_ext[2] + (ixx - iyy) * p * q) / izz
-    return dy
-
-
-@njit(cache=True)
-def _rk4_steps(
-    y: np.ndarray,
-    omega_cmd: np.ndarray,
-    n_steps: int,
-    dt: float,
-    c: np.ndarray,
-    rx: np.ndarray,
-    ry: np.ndarray,
-    spin: np.ndarray,
-    eta: np.ndarray,
-    f_ext: np.ndarray,
-    m_ext: np.ndarray,
-) -> tuple[np.ndarray, int, float]:  # pragma: no cover - compiled
-    """Advance ``n_steps`` RK4 steps with inputs held; returns (y, contacts, max impact speed)."""
-    contacts = 0
-    impact = 0.0
-    for _ in range(n_steps):
-        k1 = _derivative(y, omega_cmd, c, rx, ry, spin, eta, f_ext, m_ext)
-        k2 = _derivative(y + 0.5 * dt * k1, omega_cmd, c, rx, ry, spin, eta, f_ext, m_ext)
-        k3 = _derivative(y + 0.5 * dt * k2, omega_cmd, c, rx, ry, spin, eta, f_ext, m_ext)
-        k4 = _derivative(y + dt * k3, omega_cmd, c, rx, ry, spin, eta, f_ext, m_ext)
-        y = y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if c[_C_GROUND_ON] > 0.5 and y[2] < c[_C_GROUND_Z]:
-            speed = np.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
-            if speed > impact:
-                impact = speed
-            contacts += 1
-            y[2] = c[_C_GROUND_Z]
-            for j in (3, 4, 5, 6, 7, 9, 10, 11):
-                y[j] = 0.0
-    return y, contacts, impact
-
-
-@njit(cache=True)
-def _step_pulses(
-    y: np.ndarray,
-    pulses_us: np.ndarray,
-    motor: np.ndarray,
-    n_steps: int,
-    dt: float,
-    c: np.ndarray,
-    rx: np.ndarray,
-    ry: np.ndarray,
-    spin: np.ndarray,
-    eta: np.ndarray,
-    f_ext: np.ndarray,
-    m_ext: np.ndarray,
-) -> tuple[np.ndarray, int, float]:  # pragma: no cover - compiled
-    """`Plant.omega_from_pulses` then `_rk4_steps`, in one call. ``motor``: (pulse_min,
-    pulse_max, omega_max). The clamp is numpy's ``minimum(maximum(frac, 0), 1)`` written out
-    (NaN passes through, as there)."""
-    n = pulses_us.shape[0]
-    omega_cmd = np.empty(n)
-    span = motor[1] - motor[0]
-    for i in range(n):
-        frac = (pulses_us[i] - motor[0]) / span
-        if not (frac >= 0.0 or frac != frac):
-            frac = 0.0
-        if not (frac <= 1.0 or frac != frac):
-            frac = 1.0
-        omega_cmd[i] = motor[2] * frac
-    y, contacts, impact = _rk4_steps(y, omega_cmd, n_steps, dt, c, rx, ry, spin, eta, f_ext, m_ext)
-    if c[_C_TAU] <= 0.0:
-        for i in range(n):
-            w = omega_cmd[i]
-            y[12 + i] = w if (w >= 0.0 or w != w) else 0.0
-    return y, contacts, impact
-
-
-def pack_constants(
-    params: VehicleParams, ground_z: float | None = 0.0
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Constants and rotor geometry as the arrays the compiled kernels take."""
-    c = np.zeros(_N_CONST)
-    c[_C_M] = params.mass_kg
-    c[_C_IXX], c[_C_IYY], c[_C_IZZ] = params.inertia_kg_m2
-    c[_C_KT] = params.k_thrust
-    c[_C_KTAU] = params.k_torque
-    c[_C_DX], c[_C_DY], c[_C_DZ] = params.drag_kg_s
-    c[_C_TAU] = params.motor.time_constant_s
-    c[_C_G] = G
-    c[_C_GROUND_Z] = 0.0 if ground_z is None else ground_z
-    c[_C_GROUND_ON] = 0.0 if ground_z is None else 1.0
-    rx = np.array([r.position_m[0] for r in params.rotors], dtype=np.float64)
-    ry = np.array([r.position_m[1] for r in params.rotors], dtype=np.float64)
-    spin = np.array([float(r.spin) for r in params.rotors], dtype=np.float64)
-    return c, rx, ry, spin
 
 
 def derivative(
@@ -213,15 +50,12 @@ def derivative(
     thrust_factor: np.ndarray | None = None,
 ) -> np.ndarray:
     """State derivative dy/dt (for tests and analysis; the integrators call the kernel)."""
-    c, rx, ry, spin = pack_constants(params, None)
     n = params.n_rotors
-    return _derivative(
+    return kernels.derivative(
         np.asarray(y, dtype=np.float64),
         np.asarray(omega_cmd, dtype=np.float64),
-        c,
-        rx,
-        ry,
-        spin,
+        kernels.pack_constants(params, None),
+        kernels.pack_rotors(params),
         np.ones(n) if thrust_factor is None else np.asarray(thrust_factor, dtype=np.float64),
         np.zeros(3) if f_ext is None else np.asarray(f_ext, dtype=np.float64),
         np.zeros(3) if m_ext is None else np.asarray(m_ext, dtype=np.float64),
@@ -252,7 +86,8 @@ class Plant:
         self.params = params
         self.dt = dt
         self.ground_z = ground_z
-        self._c, self._rx, self._ry, self._spin = pack_constants(params, ground_z)
+        self._c = kernels.pack_constants(params, ground_z)
+        self._rotors = kernels.pack_rotors(params)
         n = params.n_rotors
         self.state = np.zeros(N_RIGID + n) if state0 is None else np.array(state0, dtype=float)
         if self.state.shape != (N_RIGID + n,):
@@ -262,8 +97,6 @@ class Plant:
         self.m_ext = np.zeros(3)  # external moment, body frame [N·m]
         self.contact = ContactRecord()
         self.t = 0.0
-        m = params.motor
-        self._motor = np.array([m.pulse_min_us, m.pulse_max_us, m.omega_max_rad_s], dtype=float)
         self._n_steps: tuple[float, int] = (math.nan, 0)  # last (duration, its step count)
 
     @staticmethod
@@ -287,16 +120,13 @@ class Plant:
         """Advance ``duration`` seconds with ESC pulses held (ZOH), in steps of ``dt``: the same
         state, to the bit, as ``step_omega(omega_from_pulses(pulses_us), duration)``."""
         n_steps = self._steps_for(duration)
-        y, contacts, impact = _step_pulses(
+        y, contacts, impact = kernels.step_pulses(
             self.state,
-            np.asarray(pulses_us, dtype=np.float64),
-            self._motor,
+            tuple(map(float, pulses_us)),  # float64s, as np.asarray(pulses_us, float) makes them
             n_steps,
             self.dt,
             self._c,
-            self._rx,
-            self._ry,
-            self._spin,
+            self._rotors,
             self.thrust_factor,
             self.f_ext,
             self.m_ext,
@@ -322,15 +152,13 @@ class Plant:
         """Advance ``duration`` seconds with rotor-speed commands [rad/s] held."""
         n_steps = self._steps_for(duration)
         omega_cmd = np.asarray(omega_cmd, dtype=np.float64)
-        y, contacts, impact = _rk4_steps(
+        y, contacts, impact = kernels.rk4_steps(
             self.state,
             omega_cmd,
             n_steps,
             self.dt,
             self._c,
-            self._rx,
-            self._ry,
-            self._spin,
+            self._rotors,
             self.thrust_factor,
             self.f_ext,
             self.m_ext,
@@ -367,7 +195,7 @@ def simulate_rk4(
     Returns (t, states) sampled at every step. No ground. Used to validate the integrator
     against ``simulate_reference`` on the Luukkonen profile.
     """
-    c, rx, ry, spin = pack_constants(params, None)
+    c, rotors = kernels.pack_constants(params, None), kernels.pack_rotors(params)
     n = params.n_rotors
     eta, zero = np.ones(n), np.zeros(3)
     y = np.zeros(N_RIGID + n) if state0 is None else np.array(state0, dtype=float)
@@ -377,7 +205,7 @@ def simulate_rk4(
     out[0] = y
 
     def f(t: float, yy: np.ndarray) -> np.ndarray:
-        return _derivative(yy, omega_fn(t), c, rx, ry, spin, eta, zero, zero)
+        return kernels.derivative(yy, omega_fn(t), c, rotors, eta, zero, zero)
 
     for k in range(n_steps):
         t = ts[k]
@@ -401,13 +229,13 @@ def simulate_reference(
     """The same model through ``solve_ivp(method="RK45")`` (ode45's method); states at t_eval."""
     from scipy.integrate import solve_ivp  # ~0.4 s to import: only the validation needs it
 
-    c, rx, ry, spin = pack_constants(params, None)
+    c, rotors = kernels.pack_constants(params, None), kernels.pack_rotors(params)
     n = params.n_rotors
     eta, zero = np.ones(n), np.zeros(3)
     y0 = np.zeros(N_RIGID + n) if state0 is None else np.array(state0, dtype=float)
 
     def f(t: float, yy: np.ndarray) -> np.ndarray:
-        return _derivative(yy, omega_fn(t), c, rx, ry, spin, eta, zero, zero)
+        return kernels.derivative(yy, omega_fn(t), c, rotors, eta, zero, zero)
 
     sol = solve_ivp(
         f,

@@ -73,6 +73,7 @@ def _signed_uniform(rng: np.random.Generator, lo: float, hi: float, n: int) -> n
 
 
 _NOISE_BLOCK = 256  # noise samples drawn per numpy call
+_NO_NOISE = (0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 class Imu:
@@ -102,7 +103,7 @@ class Imu:
         self._final_f = (float(final[0]), float(final[1]))
         self._initial_f = (float(self._initial_bias[0]), float(self._initial_bias[1]))
         self._gyro_f = (float(gyro_bias[0]), float(gyro_bias[1]), float(gyro_bias[2]))
-        self._noise_buf: list[list[float]] = []
+        self._noise_buf: list[list[float]] = []  # rows of (roll, pitch, p, q, r) noise
         self._noise_i = 0
 
     @property
@@ -123,12 +124,13 @@ class Imu:
 
     def bias_at(self, t: float) -> tuple[float, float]:
         """(roll, pitch) bias at time ``t`` [rad]; the power-up value before ``t_boot``."""
-        decay = math.exp(-max(t - self.t_boot, 0.0) / self.time_constant_s)
+        since = t - self.t_boot
+        decay = math.exp(-(0.0 if since < 0.0 else since) / self.time_constant_s)  # max(·, 0)
         f0, f1 = self._final_f
         i0, i1 = self._initial_f
         return (f0 + (i0 - f0) * decay, f1 + (i1 - f1) * decay)
 
-    def _noise(self) -> tuple[float, float, float, float, float]:
+    def _noise(self) -> list[float]:
         """Next (roll, pitch, p, q, r) noise draw; standard normals drawn in blocks (one numpy
         call per ``_NOISE_BLOCK`` samples instead of two per sample)."""
         if self._noise_i >= len(self._noise_buf):
@@ -140,14 +142,14 @@ class Imu:
             self._noise_i = 0
         n = self._noise_buf[self._noise_i]
         self._noise_i += 1
-        return (n[0], n[1], n[2], n[3], n[4])
+        return n
 
     def sample(self, t: float, state: np.ndarray) -> ImuSample:
         """Read the IMU at time ``t`` [s] given the truth state; call with ``t`` increasing."""
-        if self._t_last is not None and t < self._t_last:
-            raise ValueError(f"IMU sampled at t={t} s before the previous sample {self._t_last} s")
-        pr = self.params
-        n = self._noise() if pr.noise_enabled else (0.0, 0.0, 0.0, 0.0, 0.0)
+        t_last = self._t_last
+        if t_last is not None and t < t_last:
+            raise ValueError(f"IMU sampled at t={t} s before the previous sample {t_last} s")
+        n = self._noise() if self.params.noise_enabled else _NO_NOISE
         b_roll, b_pitch = self.bias_at(t)
         phi, theta, psi, sp, sq, sr = state[_PHI : _R + 1].tolist()
         roll = phi + b_roll + n[0]
@@ -156,10 +158,13 @@ class Imu:
         p = sp + g0 + n[2]
         q = -sq + g1 + n[3]
         r = -sr + g2 + n[4]
-        if self._yaw is None or self._t_last is None:
+        if self._yaw is None or t_last is None:
             self._yaw = -psi
         else:
-            yaw_rate = (math.sin(roll) * q + math.cos(roll) * r) / max(math.cos(pitch), 1e-3)
-            self._yaw += yaw_rate * (t - self._t_last)
+            cos_pitch = math.cos(pitch)
+            yaw_rate = (math.sin(roll) * q + math.cos(roll) * r) / (
+                1e-3 if cos_pitch < 1e-3 else cos_pitch  # max(cos θ, 1e-3)
+            )
+            self._yaw += yaw_rate * (t - t_last)
         self._t_last = t
-        return ImuSample(t=t, roll=roll, pitch=pitch, yaw=self._yaw, p=p, q=q, r=r)
+        return ImuSample(t, roll, pitch, self._yaw, p, q, r)

@@ -24,6 +24,7 @@ run between the two (the chips of two vehicles run on their own threads).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -240,7 +241,9 @@ class World:
         if c is None or self.pair is not None:
             return ()
         yu, yl = self.vehicles[c.upper].plant.state, self.vehicles[c.lower].plant.state
-        if float(np.linalg.norm(yu[0:3] - yl[0:3])) > c.offset_m + 2.0 * c.assembly.range_m + 0.05:
+        d = yu[0:3] - yl[0:3]
+        # |d| as np.linalg.norm computes it for a vector (sqrt of d·d), without its dispatch
+        if math.sqrt(d.dot(d)) > c.offset_m + 2.0 * c.assembly.range_m + 0.05:
             return ()
         return (c.upper, c.lower)
 

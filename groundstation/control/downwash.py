@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -58,7 +59,17 @@ class DownwashMap:
             return 1.0
         if dz <= 0.0 or dz > self.dz_m[-1] or lateral > self.lateral_m[-1]:
             return 1.0
-        table = np.asarray(self.factor)
+        dz_m, lateral_m, table = self._arrays
         dz = max(dz, self.dz_m[0])
-        rows = [float(np.interp(lateral, self.lateral_m, table[i])) for i in range(len(self.dz_m))]
-        return max(self.min_factor, float(np.interp(dz, self.dz_m, rows)))
+        rows = [float(np.interp(lateral, lateral_m, table[i])) for i in range(len(self.dz_m))]
+        return max(self.min_factor, float(np.interp(dz, dz_m, rows)))
+
+    @cached_property
+    def _arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The axes and the table as the float64 arrays `np.interp` makes of them on every call
+        (built once: the station looks the factor up at 20 Hz)."""
+        return (
+            np.asarray(self.dz_m, dtype=np.float64),
+            np.asarray(self.lateral_m, dtype=np.float64),
+            np.asarray(self.factor, dtype=np.float64),
+        )

@@ -16,7 +16,7 @@ from groundstation.control.errors import ControlError
 from groundstation.control.frames import body_to_imu, wrap_angle, yaw_body_to_imu
 from groundstation.control.inversion import G_STANDARD, AttitudeThrust, invert_small_angle
 from groundstation.control.limits import Limits, Saturation, apply_limits
-from groundstation.control.pd import ArrayLike3, PDGains, Vec3, as_vec3, pd_acceleration
+from groundstation.control.pd import ArrayLike3, PDGains, Vec3, floats3, pd_acceleration3
 from groundstation.control.thrust_map import ThrustMap
 from groundstation.protocol.messages import Setpoint
 
@@ -56,11 +56,6 @@ class HLOutput:
     vel_sp: Vec3  # velocity set point [m/s]
 
 
-def _vec3(a: ArrayLike3 | float, name: str) -> Vec3:
-    v = as_vec3(a, name)
-    return (float(v[0]), float(v[1]), float(v[2]))
-
-
 class HighLevelController:
     """Position PD + small-angle inversion + limits + thrust map for one vehicle."""
 
@@ -81,7 +76,7 @@ class HighLevelController:
         p = self.params
         if not (math.isfinite(yaw) and math.isfinite(yaw_sp)):
             raise ControlError(f"yaw and yaw_sp must be finite, got {yaw}, {yaw_sp}")
-        a = pd_acceleration(p.gains, pos, vel, pos_sp, vel_sp, acc_ff)
+        a = pd_acceleration3(p.gains, pos, vel, pos_sp, vel_sp, acc_ff)
         raw = invert_small_angle(a, yaw, p.mass_kg, p.g)
         cmd = raw
         if p.tilt_compensation:
@@ -91,7 +86,7 @@ class HighLevelController:
             cmd = AttitudeThrust(raw.roll, raw.pitch, raw.thrust_n / cos_tilt)
         limited, sat = apply_limits(cmd, p.limits, p.thrust_map.thrust_full_n)
         return HLOutput(
-            a_des=(float(a[0]), float(a[1]), float(a[2])),
+            a_des=a,
             roll=limited.roll,
             pitch=limited.pitch,
             thrust_n=limited.thrust_n,
@@ -100,8 +95,8 @@ class HighLevelController:
             unlimited=raw,
             yaw=yaw,
             yaw_sp=yaw_sp,
-            pos_sp=_vec3(pos_sp, "pos_sp"),
-            vel_sp=_vec3(vel_sp, "vel_sp"),
+            pos_sp=floats3(pos_sp, "pos_sp"),
+            vel_sp=floats3(vel_sp, "vel_sp"),
         )
 
     def to_setpoint(

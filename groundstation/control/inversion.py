@@ -35,7 +35,7 @@ import math
 from dataclasses import dataclass
 
 from groundstation.control.errors import ControlError
-from groundstation.control.pd import ArrayLike3, as_vec3
+from groundstation.control.pd import ArrayLike3, floats3
 
 G_STANDARD = 9.81  # gravitational acceleration used by the thesis [m/s²]
 
@@ -60,7 +60,7 @@ def invert_small_angle(
         raise ControlError(f"g must be finite and > 0, got {g}")
     if not math.isfinite(yaw):
         raise ControlError(f"yaw must be finite, got {yaw}")
-    ax, ay, az = (float(c) for c in as_vec3(a_des, "a_des"))
+    ax, ay, az = floats3(a_des, "a_des")
     c, s = math.cos(yaw), math.sin(yaw)
     pitch = (ax * c + ay * s) / g
     roll = (ax * s - ay * c) / g

@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -39,6 +40,32 @@ def as_vec3(value: ArrayLike3 | float, name: str = "value") -> npt.NDArray[np.fl
     if not np.isfinite(arr).all():  # the method: a third of np.all's cost (a 20 Hz hot path)
         raise ControlError(f"{name} must be finite, got {arr.tolist()}")
     return arr
+
+
+def floats3(value: ArrayLike3 | float, name: str = "value") -> Vec3:
+    """`as_vec3` as three Python floats: the same values, checks and errors, without an array
+    for the inputs of the 20 Hz loop (a float64 vector, a 3-sequence or a scalar)."""
+    if type(value) is np.ndarray and value.shape == (3,) and value.dtype == np.float64:
+        x, y, z = value.tolist()
+    elif type(value) in (tuple, list) and len(value) == 3:  # type: ignore[arg-type]
+        try:
+            x, y, z = (float(v) for v in value)  # type: ignore[union-attr]
+        except (TypeError, ValueError, OverflowError):  # as_vec3 says what is wrong
+            x, y, z = as_vec3(value, name).tolist()
+    elif type(value) is float or type(value) is int:
+        x = y = z = float(value)
+    else:
+        x, y, z = as_vec3(value, name).tolist()
+        return (x, y, z)
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        raise ControlError(f"{name} must be finite, got {[x, y, z]}")
+    return (x, y, z)
+
+
+def _guard1(x: float) -> float:
+    """`_guard` of one component (Python floats do not trap on overflow: ``sp − measured`` may
+    be ±inf here too, and is clipped the same way)."""
+    return -NUMERIC_GUARD if x < -NUMERIC_GUARD else (NUMERIC_GUARD if x > NUMERIC_GUARD else x)
 
 
 def _guard(x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
@@ -94,13 +121,27 @@ def pd_acceleration(
 
     Inputs are inertial (z up) in SI: positions [m], velocities [m/s], feed-forward [m/s²].
     """
-    p = as_vec3(pos, "pos")
-    v = as_vec3(vel, "vel")
-    with np.errstate(over="ignore"):  # sp − measured may overflow to ±inf; clipped next
-        e_pos = _guard(as_vec3(pos_sp, "pos_sp") - p)
-        e_vel = _guard(as_vec3(vel_sp, "vel_sp") - v)
-    ff = _guard(as_vec3(acc_ff, "acc_ff"))
-    kp = np.asarray(gains.kp, dtype=np.float64)
-    kd = np.asarray(gains.kd, dtype=np.float64)
-    result: npt.NDArray[np.float64] = kp * e_pos + kd * e_vel + ff
-    return result
+    return np.array(pd_acceleration3(gains, pos, vel, pos_sp, vel_sp, acc_ff))
+
+
+def pd_acceleration3(
+    gains: PDGains,
+    pos: ArrayLike3,
+    vel: ArrayLike3,
+    pos_sp: ArrayLike3,
+    vel_sp: ArrayLike3 | float = 0.0,
+    acc_ff: ArrayLike3 | float = 0.0,
+) -> Vec3:
+    """`pd_acceleration` as three floats, computed per axis with the operations of the array
+    expression ``kp * guard(pos_sp − pos) + kd * guard(vel_sp − vel) + guard(acc_ff)``."""
+    p = floats3(pos, "pos")
+    v = floats3(vel, "vel")
+    p_sp = floats3(pos_sp, "pos_sp")
+    v_sp = floats3(vel_sp, "vel_sp")
+    ff = floats3(acc_ff, "acc_ff")
+    kp, kd = gains.kp, gains.kd
+    a = [
+        kp[i] * _guard1(p_sp[i] - p[i]) + kd[i] * _guard1(v_sp[i] - v[i]) + _guard1(ff[i])
+        for i in range(3)
+    ]
+    return (a[0], a[1], a[2])

@@ -39,6 +39,9 @@ class AlphaBetaFilter:
         self.t: float | None = None
         self.pos = np.zeros(3)
         self.vel = np.zeros(3)
+        self._gains_dt = math.nan  # the period and params `_gains` were computed for
+        self._gains_of: AlphaBetaParams | None = None
+        self._gains = (0.0, 0.0)
 
     def reset(self, t: float, pos: np.ndarray) -> None:
         self.t = t
@@ -54,11 +57,23 @@ class AlphaBetaFilter:
         dt = t - self.t
         if dt <= 0.0:
             return self.pos.copy(), self.vel.copy()
-        alpha, beta = self.params.gains(dt)
-        pred = self.pos + dt * self.vel
-        resid = z - pred
-        self.pos = pred + alpha * resid
-        self.vel = self.vel + (beta / dt) * resid
+        if dt != self._gains_dt or self.params is not self._gains_of:
+            # frames come at a fixed rate: the gains are those of the last period, mostly
+            self._gains_dt, self._gains_of = dt, self.params
+            self._gains = self.params.gains(dt)
+        alpha, beta = self._gains
+        k_vel = beta / dt
+        # pred = pos + dt·vel, resid = z − pred, pos = pred + α·resid, vel = vel + (β/dt)·resid,
+        # per axis in Python floats: the same IEEE operations as on the arrays, fewer allocations
+        new_pos: list[float] = []
+        new_vel: list[float] = []
+        for zi, pi, vi in zip(z.tolist(), self.pos.tolist(), self.vel.tolist(), strict=True):
+            pred = pi + dt * vi
+            resid = zi - pred
+            new_pos.append(pred + alpha * resid)
+            new_vel.append(vi + k_vel * resid)
+        self.pos = np.array(new_pos)
+        self.vel = np.array(new_vel)
         self.t = t
         return self.pos.copy(), self.vel.copy()
 
