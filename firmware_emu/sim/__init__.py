@@ -14,6 +14,7 @@ from firmware_emu.sim.compare import (
     versus,
 )
 from firmware_emu.sim.coupling import downwash_map, joint_params, pair_data, world_coupling
+from firmware_emu.sim.dropout import MocapWatch
 from firmware_emu.sim.errors import CompareError, SimError, SimSetupError
 from firmware_emu.sim.link import LockstepLink
 from firmware_emu.sim.log import SimLog
@@ -27,6 +28,7 @@ __all__ = [
     "FW_FIXED",
     "CompareError",
     "LockstepLink",
+    "MocapWatch",
     "RunRecord",
     "SimConfig",
     "SimError",

@@ -194,8 +194,11 @@ class SimLog:
             self.writer.write(tp.fw_trace, tn if tn > 0 else 0,
                               trace_payload(t, rx, reply, imu, pulses))  # fmt: skip
 
-    def hl_tick(self, t: float, name: str, frame: MocapFrame | None, tick: StationTick) -> None:
-        """One station tick; ``frame`` None while motion capture misses the body (a dropout)."""
+    def hl_tick(
+        self, t: float, name: str, frame: MocapFrame | None, tick: StationTick, sent: bool = True
+    ) -> None:
+        """One station tick; ``frame`` None while motion capture misses the body (a dropout);
+        the set point is logged if it was ``sent`` (not while a dropout has stopped them)."""
         tp = self.topics(name)
         tn = log_time_ns(t)
         if frame is not None:
@@ -204,7 +207,8 @@ class SimLog:
         if tick.hl is not None:
             self.writer.write(tp.hl_command, tn, payloads.hl_command_from_output(tick.hl))
             self._setpoint_marker(t, name, tick.hl.pos_sp)
-        self.writer.write(tp.setpoint, tn, payloads.setpoint(tick.setpoint))
+        if sent:
+            self.writer.write(tp.setpoint, tn, payloads.setpoint(tick.setpoint))
 
     def _setpoint_marker(self, t: float, name: str, pos_sp: Sequence[float]) -> None:
         sp = [float(pos_sp[0]), float(pos_sp[1]), float(pos_sp[2])]

@@ -26,6 +26,7 @@ from firmware_emu.physics.dynamics import PSI
 from firmware_emu.physics.vehicles import VehicleParams
 from firmware_emu.scenarios.base import Recording, ScenarioResult, ScenarioSpec, VehicleRecord
 from firmware_emu.sim.coupling import coupling_plan, station_config, world_coupling
+from firmware_emu.sim.dropout import MocapWatch
 from firmware_emu.sim.link import LockstepLink
 from firmware_emu.sim.log import SimLog
 from firmware_emu.sim.onboard import Onboard, OnboardFactory, TwinOnboard
@@ -178,6 +179,7 @@ def _fly(
         if log is not None:
             log.event(t, msg)
 
+    watch = MocapWatch()  # motion capture's dropouts: the live station's hold-then-land
     k = 0
     while True:
         t = world.t
@@ -211,6 +213,7 @@ def _fly(
                     (float(y[0] + noise[0]), float(y[1] + noise[1]), float(y[2] + noise[2])),
                     float(y[PSI] + yaw_noise),
                 )
+                watch.seen(name, t)
             ticks = gs.tick(t, frames)
             if plan is not None and math.isnan(rec.coupling_detected_t):
                 rec.coupling_detected_t = gs.coupled_at.get(plan.upper, math.nan)
@@ -219,13 +222,19 @@ def _fly(
                     event(t, e)
                 for c in tick.commands:
                     links[name].send(t, c)
-                links[name].send(t, tick.setpoint)
+                # a body motion capture stops seeing: hold, then land with the set points
+                # stopped, as the live station does (sim/dropout.py)
+                sent, dropout_events = watch.apply(t, gs, name, tick.mode)
+                for e in dropout_events:
+                    event(t, e)
+                if sent:
+                    links[name].send(t, tick.setpoint)
                 vr = rec.vehicles[name]
                 sat = tick.hl is not None and tick.hl.saturation.any
                 vr.hl_t.append(tau)
                 vr.hl_saturated.append(bool(sat))
                 if log is not None:
-                    log.hl_tick(t, name, frames.get(name), tick)
+                    log.hl_tick(t, name, frames.get(name), tick, sent=sent)
         # -- links: bytes through the radio model into each firmware twin's parser ---------
         for name, link in links.items():
             for msg in link.tick(t):

@@ -146,10 +146,17 @@ def test_sim_faults_for_one_vehicle_and_a_mocap_dropout(tmp_path: Path) -> None:
             for v in ("quad1", "quad2")}  # fmt: skip
     assert not [t for t in seen["quad1"] if 5.0 < t < 6.0]  # quad1 unseen in its dropout
     assert [t for t in seen["quad2"] if 5.0 < t < 6.0]  # quad2 still seen
-    # the lockstep station coasts on its filter (the runtime's hold-then-land policy is the
-    # live station's): its set points go on through the dropout
+    # the lockstep station does what the live one does (station.dropout): hold after 0.2 s,
+    # land with its set points stopped after 0.3 s, resume them once the body is seen again
     sp = [m.log_time_ns / 1e9 for m in read_messages(out, ["/quad1/setpoint"])]
-    assert len([t for t in sp if 5.0 < t < 6.0]) >= 18
+    assert [t for t in sp if 5.0 < t < 5.3] and not [t for t in sp if 5.35 < t < 6.0]
+    assert [t for t in sp if 6.0 < t < 6.2]
+    events = [str(m.data.get("message")) for m in read_messages(out, ["/events"])]
+    said = [e for e in events if e.startswith("quad1: motion capture")]
+    assert len(said) == 3, said
+    assert "lost for" in said[0] and said[0].endswith(": holding")
+    assert said[1].endswith("landing; set points stopped")
+    assert said[2] == "quad1: motion capture back, set points resumed"
 
 
 def test_groundstation_emulate_with_an_outage(tmp_path: Path) -> None:
