@@ -49,6 +49,7 @@ from firmware_emu.coupling.mechanics import (
     couple,
     coupled_wake_factors,
     face_gap,
+    load_solvers,
     magnet_wrench,
     pair_wake_factors,
 )
@@ -100,6 +101,7 @@ __all__ = [
     "induced_velocity_climb",
     "induced_velocity_hover",
     "inelastic_capture",
+    "load_solvers",
     "magnet_wrench",
     "momentum_transfer",
     "pair_wake_factors",

@@ -258,6 +258,18 @@ def bounce(cfg: CouplingConfig, pu: Plant, pl: Plant, gap: float) -> None:
         pl.state[0:3] += gap * zu
 
 
+def load_solvers() -> None:
+    """Import the contact and capture solvers now: scipy's ``solve_ivp`` (impact.py) and
+    ``brentq`` (capture.py), which `attempt` otherwise imports at the first contact (~0.3-0.4 s,
+    kept lazy for lockstep runs that never touch). A real-time loop calls this before its clock
+    starts: at 200 Hz that import was a stall at the moment of docking, which the ground station
+    saw as lost motion capture and telemetry."""
+    import importlib
+
+    for module in ("scipy.integrate", "scipy.optimize"):
+        importlib.import_module(module)
+
+
 def attempt(
     cfg: CouplingConfig,
     upper: VehicleParams,

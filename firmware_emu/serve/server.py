@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import contextlib
 import gc
-import importlib
 import os
 import signal
 import socket
@@ -34,7 +33,7 @@ import numpy as np
 
 from firmware_emu.autopilot.comms import Firmware, FirmwareConfig
 from firmware_emu.autopilot.params import autopilot_params_for
-from firmware_emu.coupling.mechanics import CouplingConfig
+from firmware_emu.coupling.mechanics import CouplingConfig, load_solvers
 from firmware_emu.link.model import PRESETS, LinkModel
 from firmware_emu.physics.dynamics import Plant
 from firmware_emu.physics.imu import ImuParams
@@ -297,11 +296,8 @@ def _close_onboards(onboards: Iterable[Onboard]) -> None:
 def _warm_up(params: VehicleParams, coupled: bool = False) -> None:
     """Load the compiled integrator (numba cache) before the clock starts: the first call
     costs 100–300 ms, which would otherwise be the loop's first, badly late, tick. A coupled
-    pair also loads the contact and capture solvers now (scipy: ~0.3-0.4 s at the first
-    contact otherwise, a stall of the 200 Hz loop that the ground station saw as lost
-    motion capture and lost telemetry at the moment of docking)."""
-    if coupled:  # coupling.impact's solve_ivp, coupling.capture's brentq
-        for module in ("scipy.integrate", "scipy.optimize"):
-            importlib.import_module(module)
+    pair also loads the contact and capture solvers now (`coupling.load_solvers`)."""
+    if coupled:
+        load_solvers()
     scratch = Plant(params, Plant.hover_state(params, 1.0))
     scratch.step([params.hover_pulse_us] * params.n_rotors, 0.005)
