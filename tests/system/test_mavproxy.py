@@ -130,8 +130,10 @@ def test_mavproxy_sees_arms_and_flies_the_vehicles_and_the_operators_kill_wins(
         mpo.expect(r"Detected vehicle 1:1 on link", timeout=60)
         mpo.expect(r"Detected vehicle 2:1 on link", timeout=10)
         mpo.expect(r"online system 1", timeout=10)
-        mpo.expect(r"AP: quad1: calibrated, ready to arm", timeout=40)  # (texts of the
-        # active vehicle only: MAVProxy shows no other system's STATUSTEXT)
+        # quad1 ready: the calibration's end, or (a loaded machine's slow start) a first
+        # telemetry that is already disarmed, with no transition to announce. (Texts of the
+        # active vehicle only: MAVProxy shows no other system's STATUSTEXT.)
+        mpo.expect(r"AP: quad1: (calibrated, ready to arm|telemetry: disarmed)", timeout=40)
 
         def arm() -> None:  # until the vehicle accepts (quad2 may still be calibrating)
             for _ in range(10):
