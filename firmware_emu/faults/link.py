@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from firmware_emu.faults.spec import FaultPlan
-from firmware_emu.link.model import LinkParams
+from firmware_emu.link.params import LinkParams
 
 
 def faulted_link(params: LinkParams, plan: FaultPlan, vehicle: str, horizon_s: float) -> LinkParams:

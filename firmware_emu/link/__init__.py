@@ -4,15 +4,8 @@ Errors: `LinkError`.
 """
 
 from firmware_emu.link.errors import LinkError
-from firmware_emu.link.model import (
-    PRESETS,
-    LinkModel,
-    LinkParams,
-    broadcast,
-    node_to_node,
-    perfect,
-    random_outage_windows,
-)
+from firmware_emu.link.model import LinkModel, random_outage_windows
+from firmware_emu.link.params import PRESETS, LinkParams, broadcast, node_to_node, perfect
 from firmware_emu.link.setup import LinkSetup
 
 __all__ = [

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from firmware_emu.link.model import PRESETS, LinkParams
+from firmware_emu.link.params import PRESETS, LinkParams
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ import json
 
 from firmware_emu.faults.link import faulted_link
 from firmware_emu.faults.spec import FaultPlan, WindowClock
-from firmware_emu.link.model import LinkParams
+from firmware_emu.link.params import LinkParams
 
 HORIZON_S = 24 * 3600.0  # random windows are drawn this far ahead when the run has no end
 

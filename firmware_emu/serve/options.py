@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 from firmware_emu.faults.errors import FaultSpecError
 from firmware_emu.faults.parse import parse_faults
 from firmware_emu.faults.spec import FaultPlan
-from firmware_emu.link.model import PRESETS
+from firmware_emu.link.params import PRESETS
 
 if TYPE_CHECKING:
     from groundstation.keys import KeyFile

@@ -34,7 +34,8 @@ import numpy as np
 from firmware_emu.autopilot.comms import Firmware, FirmwareConfig
 from firmware_emu.autopilot.params import autopilot_params_for
 from firmware_emu.coupling.mechanics import CouplingConfig, load_solvers
-from firmware_emu.link.model import PRESETS, LinkModel
+from firmware_emu.link.model import LinkModel
+from firmware_emu.link.params import PRESETS
 from firmware_emu.physics.dynamics import Plant
 from firmware_emu.physics.imu import ImuParams
 from firmware_emu.physics.vehicles import HORC250, VehicleParams

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from firmware_emu.autopilot.params import AutopilotParams
-from firmware_emu.link.model import PRESETS, LinkParams
+from firmware_emu.link.params import PRESETS, LinkParams
 from firmware_emu.scenarios import SCENARIOS
 from firmware_emu.sim.overrides import FW_FIXED
 from groundstation.scenarios.catalogue import INTERCEPT_SCHEDULE

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from firmware_emu.autopilot.params import autopilot_params_for
-from firmware_emu.link.model import PRESETS
+from firmware_emu.link.params import PRESETS
 from firmware_emu.link.setup import LinkSetup
 from firmware_emu.scenarios import get_scenario
 from firmware_emu.scenarios.base import ScenarioSpec

@@ -163,7 +163,7 @@ def test_the_emulator_refuses_bad_options_before_anything_starts(
 
 
 def test_the_link_presets_offered_are_the_emulators() -> None:
-    from firmware_emu.link.model import PRESETS
+    from firmware_emu.link.params import PRESETS
     from groundstation.cli.choices import LINK_PRESETS
 
     assert tuple(PRESETS) == LINK_PRESETS

@@ -12,7 +12,8 @@ from firmware_emu.faults.errors import FaultSpecError
 from firmware_emu.faults.link import faulted_link
 from firmware_emu.faults.parse import parse_fault, parse_faults
 from firmware_emu.faults.spec import Fault, FaultPlan, RandomWindows, Window, WindowClock
-from firmware_emu.link.model import PRESETS, LinkModel
+from firmware_emu.link.model import LinkModel
+from firmware_emu.link.params import PRESETS
 
 VEHICLES = ["quad1", "quad2"]
 

@@ -20,7 +20,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from firmware_emu.link.errors import LinkError
-from firmware_emu.link.model import PRESETS, LinkModel, LinkParams, LinkStats
+from firmware_emu.link.model import LinkModel
+from firmware_emu.link.params import PRESETS, LinkParams
+from firmware_emu.link.stats import LinkStats
 
 _EPS = 1e-9
 

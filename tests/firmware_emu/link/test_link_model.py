@@ -13,15 +13,8 @@ from hypothesis import strategies as st
 from scipy import stats as sps
 
 from firmware_emu.link.errors import LinkError
-from firmware_emu.link.model import (
-    PRESETS,
-    LinkModel,
-    LinkParams,
-    broadcast,
-    node_to_node,
-    perfect,
-    random_outage_windows,
-)
+from firmware_emu.link.model import LinkModel, random_outage_windows
+from firmware_emu.link.params import PRESETS, LinkParams, broadcast, node_to_node, perfect
 
 BPS = 1920.0  # 19200 baud, 8N1 [bytes/s]
 C = 1.0 / BPS  # one character time [s]
