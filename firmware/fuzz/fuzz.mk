@@ -1,7 +1,7 @@
 # Coverage-guided fuzzing of the firmware core (firmware/fuzz/README.md). Included by
 # firmware/Makefile; paths are relative to firmware/.
 #
-#   make fuzz-build     the targets: build/fuzz/fuzz_{v1,v2,command,receive} (clang, libFuzzer,
+#   make fuzz-build     the targets: build/fuzz/fuzz_{v1,v2,command,receive,auth} (clang, libFuzzer,
 #                       AddressSanitizer + UndefinedBehaviorSanitizer; Debian: clang,
 #                       libclang-rt-14-dev)
 #   make fuzz           fuzz every target for FUZZ_SECONDS (default 60) from its seeds
@@ -21,7 +21,7 @@ FUZZ_JOBS_FLAGS ?=
 FUZZ_LOGS    ?= $(wildcard ../logs/*.mcap)
 FUZZ_PYTHON  ?= $(if $(wildcard ../.venv/bin/python),../.venv/bin/python,$(PYTHON))
 
-FUZZ_TARGETS := v1 v2 command receive
+FUZZ_TARGETS := v1 v2 command receive auth
 FUZZ_BUILD   := $(BUILD)/fuzz
 FUZZ_REGRESS := ../tests/firmware/fuzz_regressions
 FUZZ_SEEDS   := fuzz/seeds
@@ -61,11 +61,13 @@ fuzz-regress: $(FUZZ_BINS)
 	done
 
 # the raw seeds go to build/fuzz/raw-seeds; what is kept is libFuzzer's merge of them into
-# fuzz/seeds (only files that add coverage, so the committed corpus stays small)
+# fuzz/seeds (only files that add coverage, so the committed corpus stays small). Logs give
+# no seeds for auth (its seeds are hand-made, README.md): skipped.
 fuzz-seeds: $(FUZZ_BINS)
 	$(Q)rm -rf $(FUZZ_BUILD)/raw-seeds
 	$(FUZZ_PYTHON) fuzz/seed_corpus.py --out $(FUZZ_BUILD)/raw-seeds $(FUZZ_LOGS)
 	$(Q)for t in $(FUZZ_TARGETS); do \
+	  [ -d $(FUZZ_BUILD)/raw-seeds/$$t ] || continue; \
 	  mkdir -p $(FUZZ_SEEDS)/$$t && \
 	  $(FUZZ_BUILD)/fuzz_$$t -merge=1 $(FUZZ_SEEDS)/$$t $(FUZZ_BUILD)/raw-seeds/$$t 2>&1 | grep -E '^MERGE-OUTER: [0-9]+ new files' || exit 1; \
 	done

@@ -3,7 +3,7 @@ and UndefinedBehaviorSanitizer, run over every regression input (tests/firmware/
 and seed (firmware/fuzz/seeds/), then fuzzed for a short while. Any crash, sanitizer report,
 hang or broken invariant fails the test with the target's report.
 
-QL_FUZZ_SECONDS sets the fuzzing time per target (default 10; the issue asks 30 for CI).
+QL_FUZZ_SECONDS sets the fuzzing time per target (default 10; .ci/run sets 30).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import pytest
 from firmware_emu.hil.build import make
 from tests.support.paths import FIRMWARE, ROOT
 
-TARGETS = ("v1", "v2", "command", "receive")
+TARGETS = ("v1", "v2", "command", "receive", "auth")
 BUILD = FIRMWARE / "build" / "fuzz"
 SEEDS = FIRMWARE / "fuzz" / "seeds"
 REGRESSIONS = ROOT / "tests" / "firmware" / "fuzz_regressions"
