@@ -4,9 +4,10 @@ Real time: the serve loop runs at 200 Hz, and ending an MCAP chunk (zstd plus th
 index, built in Python) costs 1–2 ms on an idle machine and up to ~6 ms on a loaded one, about
 once a second. Inside a tick that was the loop's late tick. So the chunk timer here reads a clock
 the loop sets only at the end of a tick (`tick_done`): a write never ends a chunk, the flush runs
-in the tick's slack (and waits for a tick with enough of it), and the bytes go to disk on a
-background thread (`groundstation.mcaplog.bgfile.BackgroundFile`). A clean stop loses nothing (close
-drains the queue); a crash loses the chunk in progress, ≤ ~1 s.
+in the tick's slack (and waits for a tick with enough of it, at most `FLUSH_DEFER_MAX_S`), and the
+bytes go to disk on a background thread (`groundstation.mcaplog.bgfile.BackgroundFile`). A clean
+stop loses nothing (close drains the queue); a crash loses the chunk in progress: at most the
+flush interval (`REALTIME_FLUSH_INTERVAL_S`, 0.15 s), the deferral and a tick, ≤ 0.21 s.
 """
 
 from __future__ import annotations
@@ -17,11 +18,11 @@ from typing import IO, Any, cast
 from firmware_emu.sim.log import SimLog
 from groundstation.mcaplog.bgfile import BackgroundFile
 from groundstation.mcaplog.payloads import log_time_ns
-from groundstation.mcaplog.writer import DEFAULT_FLUSH_INTERVAL_S
+from groundstation.mcaplog.writer import REALTIME_FLUSH_INTERVAL_S
 from groundstation.protocol.counters import ParserCounters
 
 FLUSH_SLACK_S = 0.002  # a tick with less slack than this left does not end a chunk ...
-FLUSH_DEFER_MAX_S = 0.5  # ... unless the flush is this much overdue
+FLUSH_DEFER_MAX_S = 0.05  # ... unless the flush is this much overdue
 CHUNK_SIZE = 16 * 1024 * 1024  # the timer ends chunks, never a write (~130 kB/s a vehicle)
 
 
@@ -35,13 +36,14 @@ class ServeLog(SimLog):
             clock=lambda: self._flush_clock,
             opener=lambda p: cast(IO[bytes], BackgroundFile(p)),
             chunk_size=CHUNK_SIZE,
+            flush_interval_s=REALTIME_FLUSH_INTERVAL_S,
         )
 
     def tick_done(self, now: float, slack_s: float) -> bool:
         """The loop finished a tick at ``now`` (monotonic [s]) with ``slack_s`` left to its
-        next deadline: end the chunk here if ~1 s has passed and the slack allows (or it is
-        overdue by `FLUSH_DEFER_MAX_S`). True if it ended one."""
-        overdue = now - self._flushed_at >= DEFAULT_FLUSH_INTERVAL_S + FLUSH_DEFER_MAX_S
+        next deadline: end the chunk here if the flush interval has passed and the slack allows
+        (or it is overdue by `FLUSH_DEFER_MAX_S`). True if it ended one."""
+        overdue = now - self._flushed_at >= REALTIME_FLUSH_INTERVAL_S + FLUSH_DEFER_MAX_S
         if slack_s < FLUSH_SLACK_S and not overdue:
             return False  # the clock stays put, so no write ends the chunk either
         self._flush_clock = now

@@ -33,7 +33,7 @@ from groundstation.mcaplog import payloads, scene
 from groundstation.mcaplog.payloads import log_time_ns
 from groundstation.mcaplog.schemas.registry import LogLevel
 from groundstation.mcaplog.topics import SCENARIO_RESULT_TOPIC, VehicleTopics
-from groundstation.mcaplog.writer import DEFAULT_CHUNK_SIZE, LogWriter
+from groundstation.mcaplog.writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL_S, LogWriter
 from groundstation.mocap.frame import MocapFrame
 from groundstation.station.types import StationTick
 
@@ -103,15 +103,17 @@ class SimLog:
         chunk_size: int = DEFAULT_CHUNK_SIZE,
         fw_trace: bool = True,
         background: bool = True,
+        flush_interval_s: float = DEFAULT_FLUSH_INTERVAL_S,
     ) -> None:
-        """``clock`` decides when the writer ends a chunk (~1 s of it), ``chunk_size`` when a
-        write does; ``opener`` opens the file (a real-time shell passes a background-thread
-        file, see `ServeLog`); ``background``: chunks are compressed on a worker thread
-        (`LogWriter`; the same bytes, the loop does not wait for zstd)."""
+        """``clock`` decides when the writer ends a chunk (every ``flush_interval_s`` of it),
+        ``chunk_size`` when a write does; ``opener`` opens the file (a real-time shell passes
+        a background-thread file, see `ServeLog`); ``background``: chunks are compressed on a
+        worker thread (`LogWriter`; the same bytes, the loop does not wait for zstd)."""
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
         self.writer = LogWriter(path, chunk_size=chunk_size, metadata=metadata, clock=clock,
-                                opener=opener, background=background)  # fmt: skip
+                                opener=opener, background=background,
+                                flush_interval_s=flush_interval_s)  # fmt: skip
         self._topics: dict[str, VehicleTopics] = {}
         self.record_fw_trace = fw_trace
         self._frames: dict[str, str] = {}  # vehicle → its truth frame, once its body is drawn

@@ -95,7 +95,9 @@ class McapRecordWriter:
         self._pos = 0
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
-        self._chunk_indexes: list[ChunkIndex] = []
+        # the summary's chunk indexes, encoded as they are made: ~330 bytes a chunk where the
+        # record objects took ~2.3 kB (a real-time shell ends a chunk every 0.15 s: 56 MB/h)
+        self._chunk_indexes = bytearray()
         self._metadata_indexes: list[MetadataIndex] = []
         # the chunk in progress
         self._chunk = bytearray()
@@ -244,7 +246,7 @@ class McapRecordWriter:
             parts.append(entries)
             n += len(rec) + len(entries)
         self._write(b"".join(parts))
-        self._chunk_indexes.append(
+        self._chunk_indexes += _record(
             ChunkIndex(
                 message_start_time=start,
                 message_end_time=end,
@@ -278,10 +280,13 @@ class McapRecordWriter:
         b = RecordBuilder()
         offsets: list[SummaryOffset] = []
 
-        def group(opcode: Opcode, records: list[Any]) -> None:
+        def group(opcode: Opcode, records: list[Any] | bytes | bytearray) -> None:
             start = b.count
-            for r in records:
-                r.write(b)
+            if isinstance(records, bytes | bytearray):  # already encoded
+                b.write(records)
+            else:
+                for r in records:
+                    r.write(b)
             offsets.append(
                 SummaryOffset(
                     group_opcode=opcode,

@@ -52,6 +52,10 @@ from groundstation.mcaplog.topics import EVENTS_TOPIC, schema_for_topic
 
 DEFAULT_CHUNK_SIZE = 256 * 1024  # bytes of uncompressed records before a chunk is closed
 DEFAULT_FLUSH_INTERVAL_S = 1.0  # wall-clock seconds between forced chunk ends
+# the real-time shells' (the runtime's, `firmware-emu serve`'s): they end a chunk only after a
+# tick, so a SIGKILL costs at most this plus one tick (and serve's deferral) of their log,
+# ≤ 0.25 s (issue 15; tests/system/test_sigkill_logs.py); the cost: benchmarks/log_flush.py
+REALTIME_FLUSH_INTERVAL_S = 0.15
 
 
 def encode_json(payload: Mapping[str, Any]) -> bytes:

@@ -52,7 +52,7 @@ from groundstation.mavlink.endpoint import MavlinkEndpoint
 from groundstation.mcaplog.bgfile import BackgroundFile
 from groundstation.mcaplog.payloads import log_time_ns
 from groundstation.mcaplog.scene import BodyGeometry
-from groundstation.mcaplog.writer import LogWriter
+from groundstation.mcaplog.writer import REALTIME_FLUSH_INTERVAL_S, LogWriter
 from groundstation.mocap.udp import MocapSource, open_mocap
 from groundstation.runtime.core import StationCore
 from groundstation.runtime.io import RuntimeIO
@@ -153,6 +153,7 @@ class Runtime:
             self.log_path,
             opener=lambda p: cast(IO[bytes], BackgroundFile(p)),  # disk stalls stay off the loop
             clock=lambda: self._flush_clock,
+            flush_interval_s=REALTIME_FLUSH_INTERVAL_S,  # a crash costs <= 0.25 s of it
             metadata={
                 "source": "groundstation runtime",
                 "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),

@@ -4,6 +4,7 @@ loop's report says why late ticks were late."""
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import pytest
@@ -13,6 +14,7 @@ from firmware_emu.serve.log import FLUSH_DEFER_MAX_S, FLUSH_SLACK_S, ServeLog
 from firmware_emu.serve.loopstats import LoopStats, loop_report
 from groundstation.mcaplog.bgfile import BackgroundFile
 from groundstation.mcaplog.reader import read_messages
+from groundstation.mcaplog.writer import REALTIME_FLUSH_INTERVAL_S as EVERY_S
 
 DT = 0.005
 
@@ -42,15 +44,18 @@ def test_writes_never_end_a_chunk_only_tick_done_does(tmp_path: Path) -> None:
         _tick(log, k)
     assert log.writer.flush_count == n0
     ended = []
-    for k in range(2000, 2500):  # 2.5 s of ticks, each ending with plenty of slack
+    for k in range(2000, 2100):  # 0.5 s of ticks, each ending with plenty of slack
         _tick(log, k)
         wall += DT
         if log.tick_done(wall, slack_s=0.004):
             ended.append(k)
-    assert len(ended) == 2 and abs(ended[1] - ended[0] - round(1.0 / DT)) <= 1  # once a second
+    # every flush interval (0.15 s: a crash costs <= 0.25 s of log), at a tick's end
+    assert len(ended) == 3 and all(
+        abs(b - a - EVERY_S / DT) <= 1 for a, b in itertools.pairwise(ended)
+    )
     log.close()
-    assert _chunks(path) == 3  # the two flushes' and the last: no write ended one
-    assert len(list(read_messages(path, ["/quad1/fw/trace"]))) == 2500
+    assert _chunks(path) == 4  # the three flushes' and the last: no write ended one
+    assert len(list(read_messages(path, ["/quad1/fw/trace"]))) == 2100
 
 
 def test_a_tick_without_slack_defers_the_flush_but_not_forever(tmp_path: Path) -> None:
@@ -65,12 +70,13 @@ def test_a_tick_without_slack_defers_the_flush_but_not_forever(tmp_path: Path) -
             flushed_at = k * DT
             break
     assert flushed_at is not None
-    assert flushed_at >= 1.0 + FLUSH_DEFER_MAX_S - 1e-9  # deferred, then forced when overdue
+    # deferred, then forced when overdue
+    assert EVERY_S + FLUSH_DEFER_MAX_S - 1e-9 <= flushed_at <= EVERY_S + FLUSH_DEFER_MAX_S + DT
     # with slack again, the next one comes at the normal interval
     nxt = next(
         k * DT for k in range(1, 400) if log.tick_done(wall + flushed_at + k * DT, slack_s=0.004)
     )
-    assert abs(nxt - 1.0) < 2 * DT
+    assert abs(nxt - EVERY_S) < 2 * DT
     log.close()
 
 
