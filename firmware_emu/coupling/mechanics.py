@@ -36,6 +36,7 @@ Model, in the order the world applies it (pure functions of the plants' states):
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,9 +50,10 @@ from firmware_emu.coupling.body import (
     couple_bodies,
 )
 from firmware_emu.coupling.capture import CaptureResult, RigidState, attempt_capture
+from firmware_emu.coupling.stack_wake import StackWake
 from firmware_emu.coupling.wake import merge_wake_factors, wake_thrust_factors
 from firmware_emu.physics.dynamics import N_RIGID, Plant
-from firmware_emu.physics.rotations import euler_zyx, rot_z, rotation_zyx
+from firmware_emu.physics.rotations import rot_z, rotation_zyx
 from firmware_emu.physics.vehicles import VehicleParams
 
 
@@ -91,13 +93,16 @@ def rigid_state(y: np.ndarray) -> RigidState:
 
 
 def faces(cfg: CouplingConfig, yu: np.ndarray, yl: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Face centres, rotations and the face-to-face vector in the upper's frame."""
-    Ru = rotation_zyx(float(yu[6]), float(yu[7]), float(yu[8]))
-    Rl = rotation_zyx(float(yl[6]), float(yl[7]), float(yl[8]))
+    """Face centres, rotations and the face-to-face vector in the upper's frame.
+
+    The matrix products as ``A.dot(x)``: the BLAS call ``A @ x`` makes, with less dispatch
+    (a test pins it)."""
+    Ru = rotation_zyx(*yu[6:9].tolist())
+    Rl = rotation_zyx(*yl[6:9].tolist())
     h = 0.5 * cfg.offset_m
-    fu = yu[0:3] + Ru @ np.array([0.0, 0.0, -h])
-    fl = yl[0:3] + Rl @ np.array([0.0, 0.0, h])
-    return fu, fl, Ru, Rl, Ru.T @ (fl - fu)
+    fu = yu[0:3] + Ru.dot(np.array([0.0, 0.0, -h]))
+    fl = yl[0:3] + Rl.dot(np.array([0.0, 0.0, h]))
+    return fu, fl, Ru, Rl, Ru.T.dot(fl - fu)
 
 
 @dataclass(frozen=True)
@@ -114,7 +119,7 @@ ZERO_WRENCH = Wrench(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
 def magnet_wrench(cfg: CouplingConfig, yu: np.ndarray, yl: np.ndarray) -> Wrench:
     """Pull between the faces (zero beyond range or once the lower face is past the upper's)."""
     _, _, Ru, Rl, d_u = faces(cfg, yu, yl)
-    dist = float(np.linalg.norm(d_u))
+    dist = math.sqrt(d_u.dot(d_u))  # np.linalg.norm of a vector, without its dispatch
     if not cfg.magnet or d_u[2] > 0.0 or dist > cfg.assembly.range_m or dist < 1e-12:
         return ZERO_WRENCH
     # Direction: between point poles it would be d itself, which turns sideways as the gap
@@ -126,12 +131,12 @@ def magnet_wrench(cfg: CouplingConfig, yu: np.ndarray, yl: np.ndarray) -> Wrench
     # each face, f and −f form a couple −d × f, since f is not along d).
     r_m = 0.5 * cfg.assembly.magnet_diameter_m
     n_u = np.array([d_u[0], d_u[1], d_u[2] - r_m])
-    f = cfg.assembly.magnet_force(dist) * (Ru @ (n_u / float(np.linalg.norm(n_u))))
+    f = cfg.assembly.magnet_force(dist) * Ru.dot(n_u / math.sqrt(n_u.dot(n_u)))
     h = 0.5 * cfg.offset_m
     arm_u = np.array([0.0, 0.0, -h]) + 0.5 * d_u  # midpoint from the upper's CG, upper frame
-    arm_l = Rl.T @ (Ru @ (np.array([0.0, 0.0, -h]) + 0.5 * d_u) + yu[0:3] - yl[0:3])
-    m_u = np.cross(arm_u, Ru.T @ f)
-    m_l = np.cross(arm_l, Rl.T @ -f)
+    arm_l = Rl.T.dot(Ru.dot(arm_u) + yu[0:3] - yl[0:3])
+    m_u = np.cross(arm_u, Ru.T.dot(f))
+    m_l = np.cross(arm_l, Rl.T.dot(-f))
     return Wrench(f, m_u, -f, m_l)
 
 
@@ -139,6 +144,12 @@ def face_gap(cfg: CouplingConfig, yu: np.ndarray, yl: np.ndarray) -> tuple[float
     """(gap along the upper's z_b, lateral miss) between the faces [m]."""
     d_u = faces(cfg, yu, yl)[4]
     return float(-d_u[2]), float(math.hypot(d_u[0], d_u[1]))
+
+
+# a member's yaw rotation, its transpose (a view), CG offset (array, floats), rotor indices
+_MemberConsts = tuple[
+    np.ndarray, np.ndarray, np.ndarray, tuple[float, float, float], tuple[int, ...]
+]
 
 
 @dataclass
@@ -152,46 +163,80 @@ class CoupledPair:
     state0: np.ndarray  # the coupled state the capture started (CG, V3, upper's attitude)
     _cache_t: float = field(default=math.nan, repr=False)
     _cache: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
-    _member_consts: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = field(
-        default_factory=dict, repr=False
-    )
+    _member_consts: dict[str, _MemberConsts] = field(default_factory=dict, repr=False)
+    _pulse_order: tuple[tuple[int, int], ...] | None = field(default=None, repr=False)
+    _wake: StackWake | None = field(default=None, repr=False)
 
     def member_state(self, name: str) -> np.ndarray:
-        """The coupled state seen as one member's own 12 + 4 state (its CG, axes, rotors)."""
+        """The coupled state seen as one member's own 12 + 4 state (its CG, axes, rotors).
+
+        One array per member and plant time (every reader of an LL step shares it); the plant
+        replaces its state when it steps. Member.position / velocity / attitude / rates,
+        inlined: the matrix products as ``A.dot(x)`` (the BLAS call ``A @ x`` makes, with less
+        dispatch), the element sums and products on the same values as Python floats, the
+        angles as `euler_zyx` takes them (the same IEEE operations; a test pins it against the
+        array expression)."""
         if self._cache_t != self.plant.t:
             self._cache.clear()
             self._cache_t = self.plant.t
         hit = self._cache.get(name)
         if hit is not None:
             return hit
-        m = self.body.upper if name == self.config.upper else self.body.lower
         consts = self._member_consts.get(name)
-        if consts is None:  # per member, fixed at the capture: its yaw rotation, CG, rotors
-            idx = N_RIGID + np.asarray(m.rotor_indices, dtype=np.intp)
-            consts = self._member_consts[name] = (rot_z(m.yaw_rad), np.asarray(m.cg_offset_m), idx)
-        Rz, r_arr, rotor_idx = consts
+        if consts is None:
+            consts = self._member_consts[name] = self._consts(name)
+        Rz, RzT, r_arr, (rx, ry, rz), rotor_idx = consts
         y = self.plant.state
-        R = rotation_zyx(float(y[6]), float(y[7]), float(y[8]))
-        w = y[9:12]
-        r = m.cg_offset_m
-        # Member.position / velocity / attitude / rates, inlined (called every LL step)
-        wxr = np.array(
-            [w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]]
-        )
-        out = np.zeros(N_RIGID + 4)
-        out[0:3] = y[0:3] + R @ r_arr
-        out[3:6] = y[3:6] + R @ wxr
-        out[6:9] = euler_zyx(R @ Rz)
-        out[9:12] = Rz.T @ w
-        if m.rotor_indices:
-            out[N_RIGID:] = y[rotor_idx]
+        s = y.tolist()
+        R = rotation_zyx(s[6], s[7], s[8])
+        w0, w1, w2 = s[9], s[10], s[11]
+        wxr = np.array((w1 * rz - w2 * ry, w2 * rx - w0 * rz, w0 * ry - w1 * rx))
+        p0, p1, p2 = R.dot(r_arr).tolist()
+        v0, v1, v2 = R.dot(wxr).tolist()
+        (m00, _, _), (m10, _, _), (m20, m21, m22) = R.dot(Rz).tolist()  # euler_zyx of it
+        theta = -math.asin(max(-1.0, min(1.0, m20)))
+        phi, psi = math.atan2(m21, m22), math.atan2(m10, m00)
+        q0, q1, q2 = RzT.dot(y[9:12]).tolist()
+        rotors = [s[i] for i in rotor_idx] if rotor_idx else [0.0] * 4  # passive: motors off
+        pos_vel = (s[0] + p0, s[1] + p1, s[2] + p2, s[3] + v0, s[4] + v1, s[5] + v2)
+        out = np.array([*pos_vel, phi, theta, psi, q0, q1, q2, *rotors])
         self._cache[name] = out
         return out
 
-    def pulses(self, upper: tuple[float, ...], lower: tuple[float, ...]) -> list[float]:
-        """The coupled plant's inputs, in `CoupledBody.rotor_owner` order."""
-        by = {"upper": list(upper), "lower": list(lower)}
-        return [by[o].pop(0) for o in self.body.rotor_owner]
+    def _consts(self, name: str) -> _MemberConsts:
+        """Per member, fixed at the capture: its yaw rotation (and the view of its transpose),
+        CG offset (array and floats) and its rotors' state indices."""
+        m = self.body.upper if name == self.config.upper else self.body.lower
+        Rz = rot_z(m.yaw_rad)
+        idx = tuple(N_RIGID + i for i in m.rotor_indices)
+        return (Rz, Rz.T, np.asarray(m.cg_offset_m), m.cg_offset_m, idx)
+
+    def pulses(self, upper: Sequence[float], lower: Sequence[float]) -> list[float]:
+        """The coupled plant's inputs, in `CoupledBody.rotor_owner` order (each owner's pulses
+        in their order)."""
+        order = self._pulse_order
+        if order is None:
+            seen = [0, 0]
+            picks = []
+            for o in self.body.rotor_owner:
+                src = 0 if o == "upper" else 1
+                picks.append((src, seen[src]))
+                seen[src] += 1
+            order = self._pulse_order = tuple(picks)
+        by = (upper, lower)
+        return [by[src][k] for src, k in order]
+
+    def wake(self) -> StackWake:
+        """The stack's wake model (its rotor geometry is fixed in the coupled frame)."""
+        if self._wake is None:
+            b = self.body
+            rot = b.params.rotors
+            self._wake = StackWake(
+                [rot[i].position_m for i in b.upper.rotor_indices],
+                [rot[i].position_m for i in b.lower.rotor_indices],
+                b.params.k_thrust,
+            )
+        return self._wake
 
 
 def check_coupling_inertia(cfg: CouplingConfig, upper: VehicleParams, lower: VehicleParams) -> None:
@@ -299,30 +344,47 @@ def attempt(
     return CaptureEvent(t, cfg.upper, cfg.lower, res, su, sl0)
 
 
-def _hubs(y: np.ndarray, params: VehicleParams) -> tuple[np.ndarray, np.ndarray]:
-    R = rotation_zyx(float(y[6]), float(y[7]), float(y[8]))
-    hubs = np.array([r.position_m for r in params.rotors])
-    return y[0:3] + hubs @ R.T, R
+_HUB_ARRAYS: dict[int, tuple[VehicleParams, np.ndarray]] = {}  # by id(params), params kept
+
+
+def _hub_array(params: VehicleParams) -> np.ndarray:
+    """The rotor hubs of ``params`` as an n × 3 array (built once a params object)."""
+    hit = _HUB_ARRAYS.get(id(params))
+    if hit is None or hit[0] is not params:
+        if len(_HUB_ARRAYS) >= 64:
+            _HUB_ARRAYS.clear()
+        hit = _HUB_ARRAYS[id(params)] = (params, np.array([r.position_m for r in params.rotors]))
+    return hit[1]
+
+
+def _hubs(y: np.ndarray, s: list[float], params: VehicleParams) -> tuple[np.ndarray, np.ndarray]:
+    """Inertial rotor hubs and the body rotation of state ``y`` (``s``: it as floats)."""
+    R = rotation_zyx(s[6], s[7], s[8])
+    return y[0:3] + _hub_array(params).dot(R.T), R
 
 
 def pair_wake_factors(upper: Plant, lower: Plant, reach_m: float = 1.0) -> tuple[float, ...] | None:
-    """Thrust factors of ``lower``'s rotors in ``upper``'s wake; None if clear of it."""
+    """Thrust factors of ``lower``'s rotors in ``upper``'s wake; None if clear of it.
+
+    Scalars in Python floats (the same IEEE operations as on numpy's float64 scalars and
+    elements, cheaper); the matrix products as ``A.dot(B)`` (the BLAS call of ``A @ B``), the
+    means on the arrays, as they were (a test pins it against the array expression)."""
     yu, yl = upper.state, lower.state
-    dz = float(yu[2] - yl[2])
-    if dz <= 0.0 or math.hypot(*(yu[0:2] - yl[0:2])) > reach_m:
+    su, sl = yu.tolist(), yl.tolist()
+    dz = su[2] - sl[2]
+    if dz <= 0.0 or math.hypot(su[0] - sl[0], su[1] - sl[1]) > reach_m:
         return None
-    hu, _ = _hubs(yu, upper.params)
-    hl, Rl = _hubs(yl, lower.params)
+    hu, _ = _hubs(yu, su, upper.params)
+    hl, Rl = _hubs(yl, sl, lower.params)
     kt = upper.params.k_thrust
-    wu = yu[N_RIGID:]
-    wl = yl[N_RIGID:]
-    thrust_u = [float(e * kt * w * w) for e, w in zip(upper.thrust_factor, wu, strict=True)]
-    clean_l = [float(lower.params.k_thrust * w * w) for w in wl]
-    up_l = (hu - yl[0:3]) @ Rl  # hubs in the lower's body frame
-    lo_l = (hl - yl[0:3]) @ Rl
-    f = wake_thrust_factors(
-        [tuple(p) for p in up_l], thrust_u, [tuple(p) for p in lo_l], clean_l, kt
-    )
+    thrust_u = [
+        e * kt * w * w for e, w in zip(upper.thrust_factor.tolist(), su[N_RIGID:], strict=True)
+    ]
+    kt_l = lower.params.k_thrust
+    clean_l = [kt_l * w * w for w in sl[N_RIGID:]]
+    up_l = (hu - yl[0:3]).dot(Rl)  # hubs in the lower's body frame
+    lo_l = (hl - yl[0:3]).dot(Rl)
+    f = wake_thrust_factors(up_l.tolist(), thrust_u, lo_l.tolist(), clean_l, kt)
     return merge_wake_factors(f, float(np.mean(up_l[:, 2]) - np.mean(lo_l[:, 2])))
 
 
@@ -334,14 +396,9 @@ def coupled_wake_factors(pair: CoupledPair) -> np.ndarray:
     if not lo:
         return out
     up = list(b.upper.rotor_indices)
-    rot = b.params.rotors
     kt = b.params.k_thrust
     w = y[N_RIGID:]
-    out[lo] = wake_thrust_factors(
-        [rot[i].position_m for i in up],
-        [float(kt * w[i] ** 2) for i in up],
-        [rot[i].position_m for i in lo],
-        [float(kt * w[i] ** 2) for i in lo],
-        kt,
+    out[lo] = pair.wake().factors(
+        [float(kt * w[i] ** 2) for i in up], [float(kt * w[i] ** 2) for i in lo]
     )
     return out

@@ -100,11 +100,11 @@ def slipstream(
         raise AeroError("rotor radius must be positive")
     v_h = induced_velocity_hover(thrust_n, rho, math.pi * rotor_radius_m**2)
     return Slipstream(
-        *_slipstream_at(v_h, rotor_radius_m, distance_below_m, mixing_rate, mixing_onset_m)
+        *slipstream_at(v_h, rotor_radius_m, distance_below_m, mixing_rate, mixing_onset_m)
     )
 
 
-def _slipstream_at(
+def slipstream_at(
     v_h: float, rotor_radius_m: float, h: float, mixing_rate: float, mixing_onset_m: float
 ) -> tuple[float, float]:
     """`slipstream`'s (radius, speed) from the rotor's hover induced velocity ``v_h`` (which
@@ -214,7 +214,7 @@ def wake_thrust_factors(
         vp = prop.pitch_speed(omega)
         cover, loss = 0.0, 0.0
         for pu, v_h in uppers:
-            radius, speed = _slipstream_at(v_h, R, pu[2] - pl[2], mixing_rate, mixing_onset_m)
+            radius, speed = slipstream_at(v_h, R, pu[2] - pl[2], mixing_rate, mixing_onset_m)
             f = disk_overlap_fraction(R, radius, math.hypot(pu[0] - pl[0], pu[1] - pl[1]))
             if f > 0.0:
                 cover += f
@@ -239,7 +239,11 @@ def merge_wake_factors(
     if not factors:
         return ()
     w = min(max((separation_m - start_m) / (end_m - start_m), 0.0), 1.0)
-    mean = sum(factors) / len(factors)
+    # left to right, as sum() adds on Python 3.11 (3.12's sum() compensates floats, not numpy's)
+    total = 0.0
+    for f in factors:
+        total += f
+    mean = total / len(factors)
     return tuple((1.0 - w) * f + w * mean for f in factors)
 
 

@@ -54,6 +54,23 @@ from firmware_emu.sim.onboard import Onboard, OnboardFactory, TwinOnboard, twin_
 _NO_FORCE = np.zeros(3)  # f_ext of an unpushed plant (never written to)
 
 
+def _beyond(pu: list[float], pl: list[float], reach_m: float) -> bool | None:
+    """Whether |pu − pl| > reach, decided in Python floats where that is certain, else None.
+
+    The exact test (`World._magnet_pair`) is ``sqrt(d·d) > reach`` with BLAS's d·d. Both it and
+    the sum here are within 4 ulp (relative 1e-15) of the exact |d|² (three non-negative terms,
+    any order, fused or not), so outside a band of ±1e-9 · reach² neither can be on the other
+    side of reach²; in the band (and for a NaN) the caller does the exact test."""
+    dx, dy, dz = pu[0] - pl[0], pu[1] - pl[1], pu[2] - pl[2]
+    s = dx * dx + dy * dy + dz * dz
+    r2 = reach_m * reach_m
+    if s > r2 * (1.0 + 1e-9):
+        return True
+    if s < r2 * (1.0 - 1e-9):
+        return False
+    return None
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     ll_rate_hz: float = 200.0  # autopilot loop [Hz]
@@ -241,17 +258,21 @@ class World:
         if c is None or self.pair is not None:
             return ()
         yu, yl = self.vehicles[c.upper].plant.state, self.vehicles[c.lower].plant.state
-        d = yu[0:3] - yl[0:3]
-        # |d| as np.linalg.norm computes it for a vector (sqrt of d·d), without its dispatch
-        if math.sqrt(d.dot(d)) > c.offset_m + 2.0 * c.assembly.range_m + 0.05:
-            return ()
-        return (c.upper, c.lower)
+        reach = c.offset_m + 2.0 * c.assembly.range_m + 0.05
+        far = _beyond(yu[0:3].tolist(), yl[0:3].tolist(), reach)
+        if far is None:  # too close to the reach to tell: |d| as np.linalg.norm computes it
+            d = yu[0:3] - yl[0:3]
+            far = math.sqrt(d.dot(d)) > reach
+        return () if far else (c.upper, c.lower)
 
     def _step_coupled(self, t: float, dt: float) -> None:
         pair = self.pair
         assert pair is not None
         u, lo = self.vehicles[pair.config.upper], self.vehicles[pair.config.lower]
-        pair.plant.f_ext = u.push_force(t) + lo.push_force(t)
+        # unpushed: zeros + zeros is zeros (+0.0), the shared read-only zero array
+        pair.plant.f_ext = (
+            u.push_force(t) + lo.push_force(t) if u.pushes or lo.pushes else _NO_FORCE
+        )
         pair.plant.step(pair.pulses(u.pulses_us, lo.pulses_us), dt)
 
     def _step_magnet_pair(self, t: float) -> None:
