@@ -12,7 +12,7 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from firmware_emu.cli.sim.errors import RefusedError
 from firmware_emu.cli.sim.options import (
@@ -24,20 +24,36 @@ from firmware_emu.cli.sim.options import (
     triple,
 )
 
+if TYPE_CHECKING:
+    from groundstation.figures.worker import FigureWorker
+
+
+def _warn(text: str) -> None:
+    print(f"firmware-emu sim: {text}", file=sys.stderr)
+
 
 def cmd_sim(args: argparse.Namespace) -> int:
+    from groundstation.figures.worker import FigureWorker
+
+    # a closed-loop run's PNG is drawn by a worker process started now: matplotlib's import
+    # while the run flies, the drawing while the CSV is written (groundstation.figures.worker)
+    figures = None if args.scenario == "luukkonen2011" else FigureWorker.start(warn=_warn)
     try:
-        spec, fw = sim_setup(args)
-    except RefusedError as e:
-        print(f"firmware-emu sim: {e}", file=sys.stderr)
-        return 2
-    out, csv_path, png = output_paths(args)
-    t0 = time.perf_counter()
-    if args.scenario == "luukkonen2011":
-        ok = _sim_open_loop(args, out, csv_path, png)
-    else:
-        assert spec is not None
-        ok = _sim_closed_loop(args, spec, fw, out, csv_path, png)
+        try:
+            spec, fw = sim_setup(args)
+        except RefusedError as e:
+            print(f"firmware-emu sim: {e}", file=sys.stderr)
+            return 2
+        out, csv_path, png = output_paths(args)
+        t0 = time.perf_counter()
+        if figures is None:
+            ok = _sim_open_loop(args, out, csv_path, png)
+        else:
+            assert spec is not None
+            ok = _sim_closed_loop(args, spec, fw, out, csv_path, png, figures)
+    finally:
+        if figures is not None:
+            figures.close()  # a worker given no job (refused, nothing flew) ends here
     wall = time.perf_counter() - t0
     print(f"wall time {wall:.2f} s")
     print(f"log:    {out}\ncsv:    {csv_path}\nfigure: {png}")
@@ -131,9 +147,10 @@ def _sim_closed_loop(
     out: Path,
     csv_path: Path,
     png: Path,
+    figures: FigureWorker,
 ) -> bool:
     from firmware_emu.sim.log import SimLog
-    from firmware_emu.sim.outputs import plot_recording, recording_series, write_states_csv
+    from firmware_emu.sim.outputs import figure_call, recording_series, write_states_csv
     from firmware_emu.sim.runner import SimConfig, run_scenario
 
     faults = run_faults(spec, args)
@@ -172,9 +189,13 @@ def _sim_closed_loop(
             bar.n = 100
             bar.close()
     wall = time.perf_counter() - t0
+    flew = run.recording.t_flight_start == run.recording.t_flight_start  # not NaN
+    if flew:  # drawn by the worker while the CSV is written
+        fn, kwargs = figure_call(run.recording, png, f"{spec.name} (seed {args.seed})")
+        figures.render(fn, **kwargs)
     write_states_csv(csv_path, recording_series(run.recording))
-    if run.recording.t_flight_start == run.recording.t_flight_start:  # not NaN: it flew
-        plot_recording(run.recording, png, f"{spec.name} (seed {args.seed})")
+    if flew:
+        figures.wait()
     else:  # e.g. the ARM command lost to a --fault: nothing flew, nothing to draw
         print(f"no figure: the flight never started (see the events in {out})")
     print(run.result.report(spec.expect))
