@@ -6,7 +6,7 @@
 #                       and working corpus (build/fuzzing/corpus/<t>, kept between runs); a
 #                       finding stops the run and is saved in build/fuzzing/artifacts/<t>/
 
-FUZZ_PY_TARGETS := telemetry flight_script pair_json
+FUZZ_PY_TARGETS := telemetry flight_script pair_json sweep_spec
 FUZZ_PY_SECONDS ?= 60
 
 .PHONY: fuzz-python

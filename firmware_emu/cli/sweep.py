@@ -30,10 +30,17 @@ def _table_path(spec_path: Path, spec_out: str | None, out: str | None) -> Path:
 
 
 def _read_spec(path: Path) -> str:
+    """The spec's text; a file that cannot be read, or is not UTF-8 (TOML is), is refused as a
+    `SpecError` (exit 2 with the reason, as any bad spec)."""
+    from firmware_emu.sweep.errors import SpecError
+
     try:
-        return path.read_text()
+        return path.read_text(encoding="utf-8")
     except OSError as e:
-        raise SystemExit(f"firmware-emu: cannot read {path}: {e.strerror}") from None
+        raise SpecError(str(path), 0, f"cannot read it: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        line = path.read_bytes()[: e.start].count(b"\n") + 1
+        raise SpecError(str(path), line, f"not UTF-8 (byte {e.start}); TOML is UTF-8") from None
 
 
 def _executor(args: argparse.Namespace) -> Any:

@@ -82,13 +82,16 @@ AXES: dict[str, Axis] = {a.name: a for a in (*_FIXED, *_dynamic())}
 
 
 COMPONENTS = {"x": (0,), "y": (1,), "z": (2,), "xy": (0, 1)}  # of a per-axis (x, y, z) value
+PER_AXIS_FW = frozenset(  # the `fw.` fields that are (x, y, z); the others are one number
+    f"fw.{f.name}" for f in dataclasses.fields(AutopilotParams) if isinstance(f.default, tuple)
+)
 
 
 def component(name: str) -> tuple[str, tuple[int, ...]] | None:
     """``kp.z`` → ("kp", (2,)): a component axis of a gain or per-axis field; else None."""
     base, _, comp = name.rpartition(".")
     ax = AXES.get(base)
-    if comp in COMPONENTS and ax is not None and ax.kind in ("gain", "vector"):
+    if comp in COMPONENTS and ax is not None and (ax.kind == "gain" or base in PER_AXIS_FW):
         return base, COMPONENTS[comp]
     return None
 
@@ -117,9 +120,13 @@ def axis(name: str) -> Axis:
 def _number(v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float):
         raise ValueError(f"needs a number, got {v!r}")
-    if not math.isfinite(v):
+    try:
+        x = float(v)
+    except OverflowError:  # an integer past float's range (tomllib's are unbounded)
+        x = math.inf
+    if not math.isfinite(x):
         raise ValueError(f"needs a finite number, got {v!r}")
-    return float(v)
+    return x
 
 
 def canonical(ax: Axis, value: Any) -> Any:

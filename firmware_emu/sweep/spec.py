@@ -17,28 +17,56 @@ The runs are the union of the blocks (each × the seeds); no block: one point. t
 line numbers for values, so `KeyLines` finds each key's line in the text itself (a key inside
 an inline table or a sub-table reports the nearest enclosing key or header). Everything wrong
 (syntax, an unknown key or axis, a wrong type, an empty list, an axis the scenario lacks) is a
-`SpecError` with the line and the reason, raised before anything runs. Pure: text in.
+`SpecError` with the line and the reason, raised before anything runs; so are a spec that
+plans more than `MAX_RUNS` runs and one nested deeper than `MAX_DEPTH`. Pure: text in.
 """
 
 from __future__ import annotations
 
+import math
 import re
 import tomllib
 from dataclasses import dataclass, field
 from typing import Any
 
-from firmware_emu.sweep.axes import AXES, CLOSED_LOOP, axis, canonical, check_applies, component
+from firmware_emu.sweep.axes import (
+    AXES,
+    CLOSED_LOOP,
+    COMPONENTS,
+    axis,
+    canonical,
+    check_applies,
+    component,
+)
 from firmware_emu.sweep.errors import SpecError
 
 DISTS = ("uniform", "log_uniform", "integer")
-_HEADER = re.compile(r"^\s*(\[\[|\[)\s*([^\]]+?)\s*\]\]?\s*(#.*)?$")
-_KEY = re.compile(
-    r"^\s*((?:[A-Za-z0-9_\-]+|\"[^\"]*\"|'[^']*')(?:\s*\.\s*(?:[A-Za-z0-9_\-]+|\"[^\"]*\"|'[^']*'))*)\s*="
-)
+MAX_RUNS = 1_000_000  # runs one spec may plan (its blocks' points × its seeds)
+_PART = r"[A-Za-z0-9_\-]+|\"(?:[^\"\\]|\\.)*\"|'[^']*'"  # bare, "basic" (escapes), 'literal'
+_HEADER = re.compile(r"^\s*(\[\[|\[)((?:\"(?:[^\"\\]|\\.)*\"|'[^']*'|[^\]\"'])*)\]\]?\s*(#.*)?$")
+_KEY = re.compile(rf"^\s*((?:{_PART})(?:\s*\.\s*(?:{_PART}))*)\s*=")
 
 
 def _key_parts(text: str) -> list[str]:
-    return [p.strip().strip("\"'") for p in re.findall(r"\"[^\"]*\"|'[^']*'|[^.]+", text)]
+    return [_unquote(p) for p in re.findall(rf"{_PART}|[^.\"'\s]+", text)]
+
+
+def _unquote(part: str) -> str:
+    if part.startswith('"'):
+        if "\\" not in part:
+            return part[1:-1]
+        try:  # the escapes a basic string and a quoted key share: "downwash\u005fff"
+            return str(tomllib.loads(f"k = {part}")["k"])
+        except tomllib.TOMLDecodeError:
+            return part[1:-1]
+    return part[1:-1] if part.startswith("'") else part
+
+
+def _up(path: str) -> str:
+    """The enclosing path: ``grid[1]`` → ``grid``, ``grid[1].kp`` → ``grid[1]``."""
+    return (
+        path[: path.rindex("[")] if path.endswith("]") and "[" in path else path.rpartition(".")[0]
+    )
 
 
 class KeyLines:
@@ -50,7 +78,7 @@ class KeyLines:
         self._lines: dict[str, int] = {}
         seen: dict[str, int] = {}
         here = ""
-        for n, raw in enumerate(text.splitlines(), 1):
+        for n, raw in enumerate(text.split("\n"), 1):  # TOML's lines: not splitlines' U+2028
             m = _HEADER.match(raw)
             if m:
                 parts = _key_parts(m.group(2))
@@ -59,12 +87,17 @@ class KeyLines:
                     base = ".".join(parts)
                     seen[base] = seen.get(base, -1) + 1
                     here = self._table(parts, seen)
-                self._lines.setdefault(here, n)
+                self._add(here, n)
                 continue
             k = _KEY.match(raw)
             if k:
                 full = ".".join(p for p in (here, ".".join(_key_parts(k.group(1)))) if p)
-                self._lines.setdefault(full, n)
+                self._add(full, n)
+
+    def _add(self, path: str, n: int) -> None:
+        while path:  # and each enclosing path it is the first mention of: `[search.x]`, `search`
+            self._lines.setdefault(path, n)
+            path = _up(path)
 
     @staticmethod
     def _table(parts: list[str], seen: dict[str, int]) -> str:
@@ -79,7 +112,7 @@ class KeyLines:
         while path:
             if path in self._lines:
                 return self._lines[path]
-            path = path.rpartition(".")[0]
+            path = _up(path)
         return 0
 
 
@@ -118,6 +151,39 @@ class SweepSpec:
     out: str | None = None
 
 
+MAX_DEPTH = 32  # nested tables and arrays (a spec needs 4); deeper would recurse in flatten, repr
+_DEEP = f"nested deeper than {MAX_DEPTH} tables or arrays"
+
+
+def _too_deep(data: dict[str, Any]) -> str | None:
+    """The key path to a value nested deeper than `MAX_DEPTH`, or None."""
+    todo: list[tuple[Any, str, int]] = [(data, "", 0)]
+    while todo:
+        v, path, depth = todo.pop()
+        if depth > MAX_DEPTH:
+            return path
+        if isinstance(v, dict):
+            todo += [(x, f"{path}.{k}" if path else k, depth + 1) for k, x in v.items()]
+        elif isinstance(v, list):
+            todo += [(x, path, depth + 1) for x in v]
+    return None
+
+
+def _lines(text: str) -> int:
+    return text.count("\n") + (not text.endswith("\n"))
+
+
+def _deepest_line(text: str) -> int:
+    """The line where brackets and braces are nested deepest (strings not told apart)."""
+    depth, deepest, line = 0, -1, 0
+    for n, raw in enumerate(text.split("\n"), 1):
+        for c in raw:
+            depth += (c in "[{") - (c in "]}")
+            if depth > deepest:
+                deepest, line = depth, n
+    return line
+
+
 class SpecReader:
     """The TOML of one spec file and the line of each key, for the errors."""
 
@@ -128,8 +194,17 @@ class SpecReader:
             self.data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             m = re.search(r"line (\d+)", str(e))
-            line = int(m.group(1)) if m else (len(text.splitlines()) if "end of" in str(e) else 0)
+            line = int(m.group(1)) if m else (_lines(text) if "end of" in str(e) else 0)
             raise SpecError(path, line, f"not valid TOML: {e}") from None
+        except RecursionError:  # tomllib recurses per nested array or inline table
+            raise SpecError(path, _deepest_line(text), _DEEP) from None
+        except ValueError as e:  # int() past Python's 4300 digits, not a TOMLDecodeError
+            m = re.search(r"[0-9_]{4300}", text)
+            line = text.count("\n", 0, m.start()) + 1 if m else 1
+            raise SpecError(path, line, f"not valid TOML: {e}") from None
+        deep = _too_deep(self.data)
+        if deep is not None:
+            raise self.error(deep, _DEEP)
 
     def error(self, where: str, reason: str) -> SpecError:
         return SpecError(self.path, self.lines.line(where), reason)
@@ -148,8 +223,8 @@ class SpecReader:
 
     def seeds(self, value: Any, where: str = "seeds") -> tuple[int, ...]:
         if isinstance(value, int) and not isinstance(value, bool):
-            if value < 1:
-                raise self.error(where, f"seeds = N needs N >= 1, got {value}")
+            if not 1 <= value <= MAX_RUNS:
+                raise self.error(where, f"seeds = N needs N >= 1 and <= {MAX_RUNS}, got {value}")
             return tuple(range(value))
         ints = isinstance(value, list) and value
         if ints and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in value):
@@ -161,6 +236,8 @@ class SpecReader:
 
     def value(self, name: str, v: Any, where: str, scenarios: tuple[str, ...]) -> Any:
         parent, _, last = name.rpartition(".")
+        if parent in AXES and last in COMPONENTS and component(name) is None:
+            raise self.error(where, f"{parent} is one number: it has no .{last} component")
         if parent in AXES and component(name) is None:  # kp = {normal = …}: not a table axis
             raise self.error(where, f"{parent}: a random axis is one of {{{' | '.join(DISTS)} = "
                              f"[low, high]}}, got {last} = {v!r}")  # fmt: skip
@@ -189,6 +266,11 @@ class SpecReader:
             raise self.error(where, f"{name}: {kind} needs {need}, got [{lo}, {hi}]")
         if kind == "integer" and not (isinstance(lo, int) and isinstance(hi, int)):
             raise self.error(where, f"{name}: integer needs whole bounds, got [{lo}, {hi}]")
+        if kind == "integer" and max(-lo, hi) > 2**53:  # Dist holds floats; numpy draws int64
+            raise self.error(where, f"{name}: integer needs bounds within ±2**53, got [{lo}, {hi}]")
+        if not _finite_span(lo, hi):  # numpy's uniform draws need a finite high - low
+            raise self.error(where, f"{name}: {kind} needs finite bounds and a finite high - low, "
+                             f"got [{lo}, {hi}]")  # fmt: skip
         self.value(name, hi if kind == "integer" else float(hi), where, scen)  # the axis' type
         return Dist(kind, float(lo), float(hi))
 
@@ -198,12 +280,20 @@ class SpecReader:
         return {k: self.value(k, v, f"{where}.{k}", scenarios) for k, v in flatten(table).items()}
 
 
+def _finite_span(lo: float, hi: float) -> bool:
+    try:
+        return math.isfinite(float(hi) - float(lo))
+    except OverflowError:  # an integer past float's range (tomllib's are unbounded)
+        return False
+
+
 def flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested tables to dotted names; a distribution table ({uniform = …}) stays a value."""
+    """Nested tables to dotted names; a distribution table ({uniform = …}) and an empty table
+    stay values (refused as such, not dropped)."""
     out: dict[str, Any] = {}
     for k, v in table.items():
         name = f"{prefix}{k}"
-        if isinstance(v, dict) and not (v and set(v) <= set(DISTS)):
+        if isinstance(v, dict) and v and not set(v) <= set(DISTS):
             out.update(flatten(v, name + "."))
         else:
             out[name] = v
@@ -273,11 +363,19 @@ def parse_spec(text: str, path: str = "<spec>") -> SweepSpec:
     if "scenario" in fixed:
         raise r.error("fixed.scenario", "set the scenario at the top, not in [fixed]")
     blocks: list[Block] = []
+    sizes: list[tuple[int, str]] = []  # each block's points, for the cap on runs
     for kind in ("grid", "random"):
         raw = d.get(kind, [])
         for i, table in enumerate(raw if isinstance(raw, list) else [raw]):
             where = f"{kind}[{i}]" if isinstance(raw, list) else kind  # [[grid]] or one [grid]
-            blocks.append(_block(r, kind, i, table, scenario, where))
+            b = _block(r, kind, i, table, scenario, where)
+            blocks.append(b)
+            sizes.append((b.draws or math.prod(len(v) for v in b.values.values()), where))
+    runs = (sum(n for n, _ in sizes) if sizes else 1) * len(seeds)
+    if runs > MAX_RUNS:
+        raise r.error(max(sizes)[1] if sizes else "seeds",
+                      f"{runs} runs (points × {len(seeds)} seeds); a spec plans at most "
+                      f"{MAX_RUNS}")  # fmt: skip
     for b in blocks:
         scen = tuple(b.values["scenario"])
         for name in fixed:

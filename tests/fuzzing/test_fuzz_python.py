@@ -19,7 +19,7 @@ from tests.support.paths import ROOT
 
 pytest.importorskip("atheris", reason="atheris not installed (pip install atheris)")
 
-TARGETS = ("telemetry", "flight_script", "pair_json")
+TARGETS = ("telemetry", "flight_script", "pair_json", "sweep_spec")
 SECONDS = int(os.environ.get("QL_FUZZ_PY_SECONDS", "4"))
 REGRESSIONS = ROOT / "tests" / "fuzzing" / "regressions"
 
