@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from groundstation.figures.plots import PositionSeries
+from groundstation.figures.plots import PositionSeries, finish_figure, label_event
 
 
 def event_style(msg: str) -> tuple[str, str, str] | None:
@@ -70,23 +70,7 @@ def plot_coupling(
             ax.axvline(te, color=color, ls=ls, lw=1.2 if color == "tab:red" else 0.8)
         if label and label not in seen:
             seen.add(label)
-            axes[0].annotate(
-                label,
-                (te, 1.0),
-                xycoords=("data", "axes fraction"),
-                fontsize=7,
-                rotation=90,
-                va="top",
-                ha="right",
-                color=color,
-            )
+            label_event(axes[0], te, label, color)
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    axes[0].legend(loc="best", fontsize=7, ncol=2)
-    axes[-1].set_xlabel("flight time [s]")
-    if title:
-        axes[0].set_title(title)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return finish_figure(fig, axes, out, title, "flight time [s]")

@@ -51,20 +51,31 @@ def plot_positions(
         ax.grid(True, alpha=0.3)
         for te, _ in events:
             ax.axvline(te, color="0.4", lw=0.8, ls=":")
-    if events:
-        for te, text in events:
-            axes[0].annotate(
-                text,
-                (te, 1.0),
-                xycoords=("data", "axes fraction"),
-                fontsize=7,
-                rotation=90,
-                va="top",
-                ha="right",
-                color="0.3",
-            )
+    for te, text in events:
+        label_event(axes[0], te, text, "0.3")
+    return finish_figure(fig, axes, out, title, "time [s]")
+
+
+def label_event(ax: Any, t: float, text: str, color: str) -> None:
+    """An event's text, vertical, at the top of ``ax`` at x = ``t``."""
+    ax.annotate(
+        text,
+        (t, 1.0),
+        xycoords=("data", "axes fraction"),
+        fontsize=7,
+        rotation=90,
+        va="top",
+        ha="right",
+        color=color,
+    )
+
+
+def finish_figure(fig: Any, axes: Sequence[Any], out: Path, title: str, xlabel: str) -> Path:
+    """The stacked-axes figures' end: legend on top, x label below, title, PNG at 110 dpi."""
+    import matplotlib.pyplot as plt
+
     axes[0].legend(loc="best", fontsize=7, ncol=2)
-    axes[-1].set_xlabel("time [s]")
+    axes[-1].set_xlabel(xlabel)
     if title:
         axes[0].set_title(title)
     out.parent.mkdir(parents=True, exist_ok=True)
