@@ -1,13 +1,14 @@
 """The emulator server's log: everything `SimLog` records plus raw serial bytes and counters.
 
 Real time: the serve loop runs at 200 Hz, and ending an MCAP chunk (zstd plus the per-message
-index, built in Python) costs 1–2 ms on an idle machine and up to ~6 ms on a loaded one, about
-once a second. Inside a tick that was the loop's late tick. So the chunk timer here reads a clock
-the loop sets only at the end of a tick (`tick_done`): a write never ends a chunk, the flush runs
-in the tick's slack (and waits for a tick with enough of it, at most `FLUSH_DEFER_MAX_S`), and the
-bytes go to disk on a background thread (`groundstation.mcaplog.bgfile.BackgroundFile`). A clean
-stop loses nothing (close drains the queue); a crash loses the chunk in progress: at most the
-flush interval (`REALTIME_FLUSH_INTERVAL_S`, 0.15 s), the deferral and a tick, ≤ 0.21 s.
+index, built in Python) costs 1–2 ms on an idle machine and up to ~6 ms on a loaded one, every
+flush interval. Inside a tick that was the loop's late tick. So the chunk timer here reads a
+clock the loop sets only at the end of a tick (`tick_done`): a write never ends a chunk, the
+flush runs in the tick's slack (and waits for a tick with enough of it, at most
+`FLUSH_DEFER_MAX_S`), and the bytes go to disk on a background thread
+(`groundstation.mcaplog.bgfile.BackgroundFile`). A clean stop loses nothing (close drains the
+queue); a crash loses the chunk in progress: at most the flush interval
+(`REALTIME_FLUSH_INTERVAL_S`, 0.15 s), the deferral and a tick, ≤ 0.21 s.
 """
 
 from __future__ import annotations

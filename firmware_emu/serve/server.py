@@ -247,7 +247,7 @@ def serve(opts: ServeOptions) -> int:
             # real-time pacing: world time follows the wall clock
             due = t_wall0 + k * dt
             now = time.monotonic()
-            if log.tick_done(now, due - now):  # the ~1 s chunk flush, in this tick's slack
+            if log.tick_done(now, due - now):  # the chunk flush (0.15 s), in this tick's slack
                 now = time.monotonic()
             busy_s, cpu_s = now - tick_start, time.thread_time() - cpu_start
             if now < due:

@@ -27,7 +27,7 @@ tick takes what arrived meanwhile first, so handling input does not delay the ti
 process runs in a session of its own (its own autogroup: the drawing UI does not share its CPU
 share).
 `LoopTrace` blames each late tick on a cause (`RunSummary.trace`). The log file's
-chunk flush (zstd, ~1 s of data) is triggered only right after a tick, never just before
+chunk flush (zstd, 0.15 s of data) is triggered only right after a tick, never just before
 one, and the file itself is written by a background thread (`bgfile`), so a disk that stalls
 never stalls the loop. The pipe to the UI is written by a sender thread from a bounded
 outbox, so a UI that stops reading costs snapshots, never the loop's timing. Period error is
