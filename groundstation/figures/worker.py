@@ -25,13 +25,11 @@ import traceback
 from collections.abc import Callable, Sequence
 from typing import IO, Any
 
+from groundstation.figures.errors import FigureError
+
 WAIT_TIMEOUT_S = 120.0  # a figure's render bound: a hung worker is an error, not a hang
 # what the worker imports before its job: the figures (they import numpy, matplotlib on call)
 PRELOAD = ("groundstation.figures.plots", "groundstation.figures.coupling")
-
-
-class FigureError(RuntimeError):
-    """The worker could not draw the figure (its traceback in the message)."""
 
 
 class FigureWorker:

@@ -87,6 +87,8 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
             # snapshot in which a vehicle was coupled (the first few)
             seen: dict[str, list[str]] = {"quad1": [], "quad2": []}
             coupled_screens: list[str] = []
+            stages: list[str] = []  # quad1's schedule stages, in the order they came
+            dock_screens: list[str] = []  # the screens drawn while quad1 docked (the first few)
 
             def record(snap: Snapshot | None) -> None:
                 if snap is None:
@@ -98,6 +100,12 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
                     w.station_mode == "coupled" for w in snap.vehicles
                 ):
                     app.call_after_refresh(lambda: coupled_screens.append(screen_text(app)))
+                up = next((w for w in snap.vehicles if w.name == "quad1"), None)
+                if up is not None and up.schedule is not None:
+                    if not stages or stages[-1] != up.schedule.stage:
+                        stages.append(up.schedule.stage)
+                    if up.schedule.stage == "dock" and len(dock_screens) < 40:
+                        app.call_after_refresh(lambda: dock_screens.append(screen_text(app)))
 
             app.watch(app, "snapshot", record, init=False)
 
@@ -123,18 +131,21 @@ async def test_operator_runs_static_coupling_from_the_tui(tmp_path: Path) -> Non
             await until("the runtime's answer", lambda: answer() != "", 15)
             assert answer().startswith("✓ static-coupling started"), answer()
 
-            def stage() -> str:
-                w = view("quad1")
-                return "" if w is None or w.schedule is None else w.schedule.stage
-
-            await until("the docking stage", lambda: stage() == "dock", 30)
+            # the stages from the snapshots' history and the screens drawn from them: on a loaded
+            # machine the dock stage can be over (coupled, even landed) before this line runs
+            await until("the docking stage", lambda: "dock" in stages, 30)
 
             def shows(*parts: str) -> Callable[[], bool]:
                 return lambda: all(p in screen_text(app) for p in parts)
 
+            def dock_drawn(text: str) -> bool:
+                return all(p in text for p in ("schedule intercept", "▶", "intercept:dock"))
+
             # the panel redraws on the next snapshot (≤ 0.1 s); the switches as events arrive
-            await until("the dock stage drawn", shows("schedule intercept", "▶", "intercept:dock",
-                        "launch -> reacquire", "pursuit -> dock"), 15)  # fmt: skip
+            await until("the dock stage drawn", lambda: any(map(dock_drawn, dock_screens)), 15)
+            await until("the switches listed", lambda: {"launch -> reacquire", "pursuit -> dock"}
+                        <= {p for line in app.schedule_lines for p in ("launch -> reacquire",
+                            "pursuit -> dock") if p in line}, 15)  # fmt: skip
             # live retune of the stage in force: the dock gains with kd z raised a little
             row = app.query_one("#gains-veh-quad1")
             for term, vals in (("kp", DOCK.kp), ("kd", (*DOCK.kd[:2], 3.3))):

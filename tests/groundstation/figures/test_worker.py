@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from groundstation.figures.data import Panel
+from groundstation.figures.errors import FigureError
 from groundstation.figures.plots import PositionSeries, plot_panels, plot_positions
-from groundstation.figures.worker import FigureError, FigureWorker
+from groundstation.figures.worker import FigureWorker
 
 
 def _series() -> dict[str, PositionSeries]:
