@@ -47,12 +47,11 @@ from firmware_emu.coupling.mechanics import (
     bounce,
     check_coupling_inertia,
     couple,
-    coupled_wake_factors,
     face_gap,
     load_solvers,
     magnet_wrench,
-    pair_wake_factors,
 )
+from firmware_emu.coupling.plant_wake import coupled_wake_factors, pair_wake_factors
 from firmware_emu.coupling.wake import (
     HORC_PROP,
     disk_overlap_fraction,

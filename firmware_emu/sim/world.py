@@ -41,11 +41,10 @@ from firmware_emu.coupling.mechanics import (
     bounce,
     check_coupling_inertia,
     couple,
-    coupled_wake_factors,
     face_gap,
     magnet_wrench,
-    pair_wake_factors,
 )
+from firmware_emu.coupling.plant_wake import coupled_wake_factors, pair_wake_factors
 from firmware_emu.physics.dynamics import N_RIGID, PSI, Plant
 from firmware_emu.physics.imu import Imu, ImuParams, ImuSample
 from firmware_emu.physics.vehicles import VehicleParams

@@ -10,7 +10,8 @@ import pytest
 
 from firmware_emu.coupling.body import DEFAULT_ASSEMBLY
 from firmware_emu.coupling.capture import CaptureFailure
-from firmware_emu.coupling.mechanics import CouplingConfig, pair_wake_factors
+from firmware_emu.coupling.mechanics import CouplingConfig
+from firmware_emu.coupling.plant_wake import pair_wake_factors
 from firmware_emu.coupling.wake import wake_thrust_factors
 from firmware_emu.physics.imu import ImuParams
 from firmware_emu.physics.rotations import euler_zyx, rot_z, rotation_zyx

@@ -16,11 +16,10 @@ from firmware_emu.coupling.mechanics import (
     ZERO_WRENCH,
     CoupledPair,
     CouplingConfig,
-    coupled_wake_factors,
     face_gap,
     magnet_wrench,
-    pair_wake_factors,
 )
+from firmware_emu.coupling.plant_wake import coupled_wake_factors, pair_wake_factors
 from firmware_emu.coupling.stack_wake import StackWake
 from firmware_emu.coupling.wake import (
     WAKE_MERGE_END_M,
